@@ -4,10 +4,8 @@ For every effect of DESIGN.md's catalogue (and ``none``) one virtual four-run
 campaign is made with the model (the effect with random parameters, sensor
 noise, a random time origin; the truth sealed away), diagnosed, and scored.
 Prints one row per effect and the confusion matrix; exits 1 if an effect is
-not named first, or if its held-out gap does not shrink by at least half
-(``rail_roughness`` is reported but known not to halve: the measured
-roughness realisation is unknown, and band levels of a random response in
-short windows scatter by 2-3 dB).  About 1-1.5 minutes per effect on 2 cores.
+not named first, or if its held-out gap does not shrink by at least half.
+About 1-1.5 minutes per effect on 2 cores.
 
     python benchmarks/bench_blind_trial.py [--effects E ...] [--seed 5]
 """
@@ -20,9 +18,6 @@ import time
 
 from urva_exudyn.diagnose.blind import DRAW, TRIAL_OVERRIDES, blind_trial
 from urva_exudyn.scenario import load_scenario
-
-KNOWN_NOT_HALVING = {"rail_roughness"}
-
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -39,9 +34,9 @@ def main() -> int:
             case = blind_trial(scenario, tmp, effects=[effect], seed=args.seed).cases[0]
         named = case.diagnosed == effect
         halved = effect == "none" or case.heldout_reduction >= 0.5
-        ok = named and (halved or effect in KNOWN_NOT_HALVING)
+        ok = named and halved
         failures += not ok
-        verdict = "ok" if named and halved else ("known limitation" if ok else "FAILS")
+        verdict = "ok" if ok else "FAILS"
         print(f"| {effect} | {case.diagnosed} | {case.heldout_gap_before:.2f} | {case.heldout_gap_after:.2f} | "
               f"{case.heldout_reduction:.2f} | {time.perf_counter() - started:.0f} | {verdict} |")
     print()

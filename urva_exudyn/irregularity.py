@@ -395,6 +395,38 @@ class SampledProfile(_ProfileOps):
 
 
 @dataclass(frozen=True)
+class FadedProfile(_ProfileOps):
+    """A rail profile faded in by a raised cosine from 0 at ``x_a_m`` to full at ``x_b_m``.
+
+    A pass-by starts from the static equilibrium on a smooth rail, so a
+    roughness over the whole track has to begin just after the wheels' start
+    positions.
+    """
+
+    inner: RailProfile
+    x_a_m: float
+    x_b_m: float
+
+    def __post_init__(self):
+        _require_finite("x_a_m", self.x_a_m)
+        _require_finite("x_b_m", self.x_b_m)
+        if self.x_b_m <= self.x_a_m:
+            raise _bad(f"must be > x_a_m = {self.x_a_m:g}", "x_b_m", self.x_b_m)
+
+    def weight(self, x) -> np.ndarray:
+        """The fade factor, 0 before ``x_a_m``, 1 after ``x_b_m``."""
+        s = np.clip((np.asarray(x, dtype=float) - self.x_a_m) / (self.x_b_m - self.x_a_m), 0.0, 1.0)
+        return 0.5 - 0.5 * np.cos(np.pi * s)
+
+    def height(self, x):
+        return self.weight(x) * self.inner.height(x)
+
+    def breakpoints(self, x_lo, x_hi):
+        own = np.array([self.x_a_m, self.x_b_m])
+        return np.unique(np.concatenate([self.inner.breakpoints(x_lo, x_hi), own[(own >= x_lo) & (own <= x_hi)]]))
+
+
+@dataclass(frozen=True)
 class ProfileSum(_ProfileOps):
     """The sum of several rail profiles (e.g. a step on a rough rail)."""
 

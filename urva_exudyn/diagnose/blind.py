@@ -6,7 +6,9 @@ For each case (:func:`generate_case`):
    with random parameters from its *draw range* (:data:`DRAW`: inside the
    fit bounds, away from the null effect, e.g. a stiffness factor at least
    1.4 away from 1; for ``other_wheels`` spacings the short record can show);
-   ``rail_roughness`` gets a random realisation seed (the diagnosis uses its own);
+   ``rail_roughness`` gets a random realisation seed, one rail for all four
+   runs (the diagnosis does not know it: it estimates the realisation from the
+   fitted runs);
 2. the four standard runs (:data:`STANDARD_RUNS`: 5.56 and 8.33 m/s x tyre
    stiffness 145 and 13 MN/m) are simulated with it, with the sensors
    :data:`SENSORS` (motor-wheel acceleration, ground velocity at 2 m and

@@ -23,18 +23,27 @@ The catalogue (signature = where it shows: sensor, band, window):
     and ``impact_x_m``: where the flat's centre first meets the rail,
     measured from the step along the track (-0.25 to 0.25 m; it is assumed
     the same in every run, e.g. a tram leaving the same stop; a flat recurs
-    every 2 pi R, 2.1 m, so a short record holds one impact).  Signature: an
+    every 2 pi R, 2.1 m, so a short record holds one impact).  The fit starts
+    around the position of the largest residual in the fitted runs' vehicle
+    sensors (:func:`locate_impact_x_m`): a misplaced flat of a few
+    centimetres leaves a gap the least-squares steps cannot see through.  Signature: an
     extra impact in the motor-wheel acceleration, broadband 50-500 Hz, in
     the window where it falls (often ``before``), repeated in the ground.
 ``rail_roughness``
-    Random rail-head roughness over the whole track
-    (:class:`~urva_exudyn.irregularity.Roughness`, wavelengths 0.02-2 m,
-    realisation seed fixed to :data:`ROUGHNESS_SEED`: the measured
-    realisation is unknown, so only band levels, not waveforms, can match).
-    Parameters ``psd_level_m3`` (S0 at 1 cycle/m, 1e-9 to 1e-6 m^3, log) and
-    ``slope`` (2-4; S = S0 n^-slope).  Signature: a gap in every window,
-    foremost ``before`` (where the base model is at rest), in the
-    motor-wheel acceleration from 100 Hz up, and in the ground.
+    Random rail-head roughness over the whole track, wavelengths 0.02-2 m,
+    one-sided PSD ``S = S0 n^-slope``.  Parameters ``psd_level_m3`` (S0 at
+    1 cycle/m, 1e-9 to 1e-6 m^3, log) and ``slope`` (2-4).  The rail is the
+    same in every run, so the realisation is not drawn at random: it is
+    estimated from the fitted runs' vehicle sensors
+    (:mod:`~urva_exudyn.diagnose.roughness`: the residual measured - base
+    model deconvolved with the linearised roughness-to-sensor transfer, the
+    PSD as the Gaussian prior; S0 and slope start from their
+    marginal-likelihood estimate, reported in ``derived`` with standard
+    deviations) and predicted for the held-out runs.  Without a vehicle
+    sensor the realisation is the seeded one (:data:`ROUGHNESS_SEED`), and
+    only band levels can match.  Signature: a gap in every window, foremost
+    ``before`` (where the base model is at rest), in the motor-wheel
+    acceleration from about 20 Hz up, and in the ground.
 ``voided_sleeper``
     One sleeper hanging: its ballast stiffness and damping times
     ``stiffness_ratio`` (0.02-0.5, log).  ``sleeper_offset`` (integer, -2 to
@@ -88,16 +97,19 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError
+from ..irregularity import FadedProfile, ProfileSum
 
 #: body whose vertical acceleration the paper calls the motor acceleration
 MOTOR_BODY = "motor_wheel"
 SOIL_FREQUENCY_MAX_HZ = 500.0
 ROUGHNESS_SEED = 1
+#: period of a roughness realisation, centred on the step: one rail, the same realisation in every run
+ROUGHNESS_PERIOD_M = 128.0
 #: subdisks (n_x, n_y) per sleeper of the coarse coupled solve (see sleeper_coupling)
 COUPLING_MESH = (1, 9)
 
@@ -276,6 +288,12 @@ class Effect:
     def grid(self, model: RunModel) -> list[dict]:
         return [self.defaults()]
 
+    def prepared(self, ev, fit_runs) -> Effect:
+        """The effect ready to be fitted on ``fit_runs`` of the evaluator ``ev``: effects that learn
+        something from those runs' data before the fit (``rail_roughness``: its realisation) return a
+        new instance; only the fitted runs' data may enter.  Default: itself."""
+        return self
+
     def apply(self, model: RunModel, values: Mapping[str, float]) -> SimRecord:
         values = self.check(values)
         return model.cached_record(self.record_key(values), lambda: self._apply(model, values))
@@ -305,6 +323,32 @@ def _leading_wheel(scenario):
     return max(scenario.vehicle.contact_bodies, key=lambda b: b.x_m)
 
 
+#: grid of the flat's impact position around the located one (m): the acceleration peaks when the wheel
+#: strikes the far end of the flat, a little after its centre met the rail
+LOCATED_OFFSETS_M = (-0.03, -0.015, 0.0)
+
+
+def locate_impact_x_m(ev, fit_runs) -> float | None:
+    """Where an unmodelled impact struck, from the fitted runs' vehicle sensors: the position of the
+    leading wheel (m from the step) at the largest residual |measured - base model| relative to the
+    channel's noise level, over all fitted runs' vehicle channels.  None without a vehicle sensor."""
+    from .roughness import lead_path_m, noise_std
+    best, located = 0.0, None
+    for i in fit_runs:
+        model = ev.models[i]
+        aligned, _ = ev.aligned(NONE, {}, i)
+        for sensor in model.body_sensors:
+            if sensor.name not in aligned.meas:
+                continue
+            residual = np.abs(aligned.meas[sensor.name] - aligned.sim[sensor.name])
+            k = int(np.argmax(residual))
+            score = float(residual[k]) / noise_std(aligned.meas[sensor.name])
+            if score > best:
+                x = lead_path_m(model)[0] + model.speed_m_s * float(aligned.time_s[k])
+                best, located = score, x - model.scenario.conditions.step_position_m
+    return located
+
+
 @dataclass(frozen=True)
 class WheelFlat(Effect):
     name: str = "wheel_flat"
@@ -313,9 +357,19 @@ class WheelFlat(Effect):
     parameters: tuple = (Parameter("depth_m", 5e-5, 1e-3, 3e-4, "m", log=True),
                          Parameter("impact_x_m", -0.25, 0.25, 0.0, "m"))
     description: str = "a flat on the motor wheel: an impact once per revolution"
+    #: impact position located in the fitted runs' residuals (m from the step), set by prepared()
+    located_x_m: float | None = field(default=None, compare=False)
+
+    def prepared(self, ev, fit_runs):
+        located = locate_impact_x_m(ev, fit_runs)
+        return self if located is None else dataclasses.replace(self, located_x_m=located)
 
     def grid(self, model):
-        return [{"depth_m": 3e-4, "impact_x_m": x} for x in np.linspace(-0.2, 0.2, 5)]
+        if self.located_x_m is None:
+            return [{"depth_m": 3e-4, "impact_x_m": x} for x in np.linspace(-0.2, 0.2, 5)]
+        p = self.parameters[1]
+        return [{"depth_m": d, "impact_x_m": min(p.upper, max(p.lower, self.located_x_m + dx))}
+                for dx in LOCATED_OFFSETS_M for d in (2e-4, 5e-4)]
 
     def passby_inputs(self, model, values):
         from ..irregularity import FlattedWheel
@@ -343,27 +397,40 @@ class RailRoughness(Effect):
     parameters: tuple = (Parameter("psd_level_m3", 1e-9, 1e-6, 3e-8, "m^3", log=True),
                          Parameter("slope", 2.0, 4.0, 3.0, "-"))
     description: str = "random rail-head roughness over the whole track"
-    seed: int = ROUGHNESS_SEED     # realisation (the diagnosis cannot know the measured one)
+    seed: int = ROUGHNESS_SEED     # realisation when there is no estimate (and for virtual measurements)
+    #: the realisation estimated from the fitted runs (:mod:`~urva_exudyn.diagnose.roughness`), set by prepared()
+    estimate: object = field(default=None, compare=False, repr=False)
+    #: its maximum-likelihood PSD level, slope and noise scale, with standard deviations
+    likelihood: object = field(default=None, compare=False, repr=False)
+
+    def prepared(self, ev, fit_runs):
+        from .roughness import estimate_roughness
+        estimate = estimate_roughness(ev, fit_runs, fade_m=FADE_M)
+        if estimate is None:
+            return self
+        bounds = {p.name: (p.lower, p.upper) for p in self.parameters}
+        return dataclasses.replace(self, estimate=estimate, likelihood=estimate.hyperparameters(bounds))
 
     def grid(self, model):
+        if self.likelihood is not None:
+            return [{p.name: self.likelihood[p.name] for p in self.parameters}]
         return [{"psd_level_m3": s0, "slope": 3.0} for s0 in (1e-8, 1e-7)]
 
     def record_key(self, values):
-        return _key(f"{self.name}#{self.seed}", self.check(values))
-
-    def apply(self, model, values):
-        values = self.check(values)
-        return model.cached_record(self.record_key(values), lambda: self._apply(model, values))
+        realisation = f"estimate {self.estimate.tag}" if self.estimate is not None else f"seed {self.seed}"
+        return _key(f"{self.name}#{realisation}", self.check(values))
 
     def passby_inputs(self, model, values):
-        from ..irregularity import ProfileSum, Roughness
         sc = model.scenario
-        base = model.base_passby
-        x0 = float(base.track.rail_start_m) - 1.0
-        x1 = float(base.track.rail_end_m) + 1.0
-        rough = Roughness(values["psd_level_m3"], values["slope"], self.seed, 0.02, 2.0, x0, max(x1, x0 + 2.5))
-        start = max(w.x_start_m for w in base.wheels)
-        faded = FadedProfile(rough, start + FADE_M[0], start + FADE_M[1])
+        if self.estimate is not None:
+            faded = self.estimate.profile(values["psd_level_m3"], values["slope"], self.likelihood["noise_scale"])
+        else:
+            from ..irregularity import Roughness
+            centre = sc.conditions.step_position_m
+            rough = Roughness(values["psd_level_m3"], values["slope"], self.seed, 0.02, 2.0,
+                              centre - ROUGHNESS_PERIOD_M / 2, centre + ROUGHNESS_PERIOD_M / 2)
+            start = max(w.x_start_m for w in model.base_passby.wheels)
+            faded = FadedProfile(rough, start + FADE_M[0], start + FADE_M[1])
         return {"profile": ProfileSum((sc.rail_profile(), faded))}
 
     def _apply(self, model, values):
@@ -372,33 +439,22 @@ class RailRoughness(Effect):
     def derived(self, values, model=None):
         n = np.linspace(0.5, 50.0, 20000)
         s = values["psd_level_m3"] * n ** (-values["slope"])
-        return {"rms_m": float(np.sqrt(np.sum(s) * (n[1] - n[0])))}
+        out = {"rms_m": float(np.sqrt(np.sum(s) * (n[1] - n[0])))}
+        if self.estimate is not None:
+            like = self.likelihood
+            out.update({"estimated_rms_m": self.estimate.rms_m(values["psd_level_m3"], values["slope"],
+                                                               like["noise_scale"]),
+                        "estimated_from_channels": len(self.estimate.channels),
+                        "estimated_stretch_m": self.estimate.length_m,
+                        "psd_level_m3_likelihood": like["psd_level_m3"],
+                        "psd_level_m3_likelihood_std": like["psd_level_m3_std"],
+                        "slope_likelihood": like["slope"], "slope_likelihood_std": like["slope_std"],
+                        "noise_scale_likelihood": like["noise_scale"]})
+        return out
 
 
 #: roughness fades in over (a, b) m past the leading wheel's start (the static start needs a smooth rail)
 FADE_M = (0.02, 0.12)
-
-
-@dataclass(frozen=True)
-class FadedProfile:
-    """A rail profile faded in by a raised cosine from 0 at ``x_a_m`` to full at ``x_b_m``.
-
-    The pass-by starts from the static equilibrium on a smooth rail, so the
-    roughness begins just after the wheels' start positions.
-    """
-
-    inner: object
-    x_a_m: float
-    x_b_m: float
-
-    def height(self, x):
-        x = np.asarray(x, dtype=float)
-        s = np.clip((x - self.x_a_m) / (self.x_b_m - self.x_a_m), 0.0, 1.0)
-        return (0.5 - 0.5 * np.cos(np.pi * s)) * self.inner.height(x)
-
-    def breakpoints(self, x_lo, x_hi):
-        own = np.array([self.x_a_m, self.x_b_m])
-        return np.unique(np.concatenate([self.inner.breakpoints(x_lo, x_hi), own[(own >= x_lo) & (own <= x_hi)]]))
 
 
 def _support_index(track, x_m: float) -> int | None:

@@ -27,6 +27,10 @@ Fit of one effect (:func:`fit_effect`):
    point is the result;
 3. the gap at the result on the fitted and on the held-out runs.
 
+Before its fit, each effect is :meth:`~urva_exudyn.diagnose.effects.Effect.prepared`
+on the fitted runs (``rail_roughness`` estimates the measured realisation
+from their vehicle sensors); the held-out runs' data never enter a fit.
+
 Decision (:func:`decide`): effects are ranked by held-out gap after adding
 them; the best is accepted only if it shrinks the held-out gap by at least
 
@@ -47,14 +51,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from .align import DEFAULT_BAND_HZ, align_run
 from .effects import CATALOGUE, NONE, Effect, RunModel, record_job
-from .gap import DEFAULT_BANDS_HZ, RunGap, noise_gap_db, residual_vector, run_gap, scalar_gap
+from .gap import (
+    DEFAULT_BANDS_HZ,
+    RunGap,
+    noise_gap_db,
+    residual_vector,
+    run_gap,
+    scalar_gap,
+)
 
 DIFF_STEP = 0.04
 MIN_REDUCTION_DB = 0.5
@@ -100,7 +111,7 @@ class Evaluator:
             self.shift_s.append(a.shift_s)
 
     def aligned(self, effect: Effect, values: Mapping[str, float], i: int, *, search: bool = False):
-        key = (effect.name, tuple(sorted(values.items())), i)
+        key = (effect.record_key(values), i)
         if key in self._aligned:
             return self._aligned[key]
         rec = effect.apply(self.models[i], values)
@@ -284,6 +295,8 @@ class Ranking:
     fit_runs: tuple[str, ...]
     heldout_runs: tuple[str, ...]
     heldout_is_fit: bool
+    #: the effects as fitted (:meth:`Effect.prepared` on the fitted runs), by name
+    effects: Mapping[str, Effect] = field(default_factory=dict)
 
 
 def decide(fits: Sequence[EffectFit], base_heldout: float, noise_db: float) -> tuple[list[EffectFit], str, float]:
@@ -307,15 +320,18 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
     base = {"fit": scalar_gap(base_fit), "heldout": scalar_gap(base_held)}
     noise = noise_gap_db(base_fit + base_held)
     fits = [EffectFit("none", "none", {}, {}, base["fit"], base["fit"], base["heldout"], base["heldout"], 0)]
+    prepared = {NONE.name: NONE}
     for e in effects:
+        e = e.prepared(ev, fit_runs)
+        prepared[e.name] = e
         fits.append(fit_effect(ev, e, fit_runs, held_runs, max_evaluations=max_evaluations, base=base))
         if progress is not None:
             progress.update(1)
     ranked, winner, threshold = decide(fits, base["heldout"], noise)
     if winner != "none":
         top = ranked[0]
-        from .effects import effect as effect_named
-        std = parameter_uncertainty(ev, effect_named(top.effect), top.parameters, fit_runs)
+        std = parameter_uncertainty(ev, prepared[top.effect], top.parameters, fit_runs)
         ranked[0] = EffectFit(**{**top.__dict__, "uncertainty": std})
     names = tuple(ev.runs[i].name for i in fit_runs), tuple(ev.runs[i].name for i in held_runs)
-    return Ranking(tuple(ranked), winner, threshold, noise, names[0], names[1], set(fit_runs) == set(held_runs))
+    return Ranking(tuple(ranked), winner, threshold, noise, names[0], names[1], set(fit_runs) == set(held_runs),
+                   prepared)

@@ -85,7 +85,7 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
         after = None
         if ranking.winner != "none":
             best = ranking.fits[0]
-            after = gap_map(ev.gaps(EFFECTS[best.effect], best.parameters, all_runs),
+            after = gap_map(ev.gaps(ranking.effects[best.effect], best.parameters, all_runs),
                             ground_distance_m=ev.ground_distance_m(), noise_db=where.noise_gap_db)
     finally:
         ev.close()
@@ -161,7 +161,7 @@ def plot_overlay(d: Diagnosis, i: int, path) -> None:
     improved = None
     if d.winner != "none":
         best = d.ranking.fits[0]
-        improved, _ = ev.aligned(EFFECTS[best.effect], best.parameters, i)
+        improved, _ = ev.aligned(d.ranking.effects[best.effect], best.parameters, i)
     names = list(base.meas)
     fig, axes = plt.subplots(len(names), 1, figsize=(9, 2.2 * len(names)), squeeze=False, sharex=True)
     for ax, n in zip(axes[:, 0], names):

@@ -1,0 +1,111 @@
+"""The measured roughness (diagnose.roughness): the linear transfer against the time-domain pass-by, and
+the estimate from the fitted runs against the known roughness of a virtual campaign."""
+from __future__ import annotations
+
+import math
+import types
+
+import numpy as np
+import pytest
+
+from urva_exudyn.diagnose import effects as E
+from urva_exudyn.diagnose.blind import TRIAL_OVERRIDES, virtual_campaign
+from urva_exudyn.diagnose.fit import Evaluator, split_runs
+from urva_exudyn.diagnose.gap import scalar_gap
+from urva_exudyn.diagnose.roughness import (
+    estimate_roughness,
+    lead_path_m,
+    roughness_transfer,
+)
+from urva_exudyn.irregularity import SampledProfile
+from urva_exudyn.measurement import read_measurement
+from urva_exudyn.scenario import load_scenario
+from urva_exudyn.simulate import simulate
+
+
+@pytest.mark.parametrize("speed, tyre, wavelength", [(8.33, 1.45e8, 0.05), (5.56, 1.3e7, 0.05)])
+def test_transfer_matches_the_time_domain_response_to_a_harmonic_roughness(speed, tyre, wavelength):
+    """Steady state of the Exudyn pass-by on a 5 micrometre sine: motor-wheel acceleration amplitude within
+    5 % and phase within 5 degrees of roughness_transfer (nominal and resilient tyre)."""
+    scenario = load_scenario(None, [f"conditions.speed_m_s={speed}", f"conditions.tyre_stiffness_n_per_m={tyre}",
+                                    "conditions.step_height_m=0.0", "simulation.duration_s=0.4",
+                                    "simulation.time_step_s=5e-5"])
+    amplitude = 5e-6
+    x = np.arange(-5.0, 30.0, 2.5e-4)
+    passby = simulate(scenario, profile=SampledProfile(x, amplitude * np.sin(2 * np.pi * x / wavelength)))
+    frequency = speed / wavelength
+    t = passby.time_s
+    late = t > 0.25
+    basis = np.column_stack([np.cos(2 * np.pi * frequency * t[late]), np.sin(2 * np.pi * frequency * t[late]),
+                             np.ones(late.sum())])
+    (c, s, _), *_ = np.linalg.lstsq(basis, passby.bodies["motor_wheel"].acceleration_m_s2[late], rcond=None)
+    simulated = c - 1j * s                                   # a(t) = Re(simulated e^{i w t})
+    lead = max(scenario.vehicle.contact_bodies, key=lambda b: b.x_m)
+    x0 = passby.wheel(lead.name).x_start_m
+    # r(t) = amplitude sin(2 pi (x0 + v t) / wavelength) = Re(-i amplitude e^{i 2 pi x0 / wavelength} e^{i w t})
+    roughness = -1j * amplitude * np.exp(2j * np.pi * x0 / wavelength)
+    predicted = roughness_transfer(scenario, passby, [frequency], "motor_wheel")[0] * roughness
+    assert abs(simulated) == pytest.approx(abs(predicted), rel=0.05)
+    assert abs(math.degrees(np.angle(simulated / predicted))) < 5.0
+
+
+@pytest.fixture(scope="module")
+def roughness_campaign(tmp_path_factory):
+    """Four standard runs with one known roughness realisation (seed 4242)."""
+    scenario = load_scenario(None, TRIAL_OVERRIDES)
+    values = {"psd_level_m3": 6e-8, "slope": 3.2}
+    folder = tmp_path_factory.mktemp("rough") / "measurement"
+    virtual_campaign(scenario, "rail_roughness", values, folder, rng=np.random.default_rng(3), roughness_seed=4242)
+    ev = Evaluator(read_measurement(folder), scenario, workers=1)
+    yield scenario, values, ev
+    ev.close()
+
+
+def _band(y, spacing_m, lo=3.0, hi=50.0):
+    spectrum = np.fft.rfft(y)
+    n = np.fft.rfftfreq(y.size, spacing_m)
+    spectrum[(n < lo) | (n > hi)] = 0.0
+    return np.fft.irfft(spectrum, y.size)
+
+
+def test_estimate_recovers_the_roughness_and_halves_the_held_out_gap(roughness_campaign):
+    """The realisation estimated from the two fitted runs correlates with the true one above 0.9
+    (wavenumbers 3-50 c/m, the rail the wheel ran over) and, added to the two held-out runs, removes at
+    least half of their gap; the maximum-likelihood PSD level lies within a factor 3 of the truth."""
+    _, values, ev = roughness_campaign
+    fit, held = split_runs(ev.runs)
+    effect = E.RailRoughness().prepared(ev, fit)
+    assert effect.estimate is not None and len(effect.estimate.channels) == 2
+    like = effect.likelihood
+    assert values["psd_level_m3"] / 3 < like["psd_level_m3"] < 3 * values["psd_level_m3"]
+    truth = E.RailRoughness(seed=4242).passby_inputs(ev.models[fit[0]], values)["profile"].parts[1]
+    estimated = effect.estimate.profile(like["psd_level_m3"], like["slope"], like["noise_scale"])
+    x = np.arange(effect.estimate.fade[1], max(lead_path_m(ev.models[i])[1] for i in fit), 1e-3)
+    r_true, r_est = _band(truth.height(x), 1e-3), _band(estimated.height(x), 1e-3)
+    assert np.corrcoef(r_true, r_est)[0, 1] > 0.9
+    assert np.std(r_est) == pytest.approx(np.std(r_true), rel=0.3)
+    before = scalar_gap(ev.gaps(E.NONE, {}, held))
+    after = scalar_gap(ev.gaps(effect, {"psd_level_m3": like["psd_level_m3"], "slope": like["slope"]}, held))
+    assert after <= 0.5 * before, (before, after)
+
+
+def test_a_virtual_rail_has_one_realisation_in_every_run(roughness_campaign):
+    """The seeded realisation does not depend on the run (speed) whose track it is laid on."""
+    _, values, ev = roughness_campaign
+    x = np.linspace(7.0, 8.0, 500)
+    heights = [E.RailRoughness(seed=7).passby_inputs(m, values)["profile"].parts[1].height(x) for m in ev.models]
+    for h in heights[1:]:
+        assert np.array_equal(h, heights[0])
+    assert np.std(heights[0]) > 0
+
+
+def test_realisations_are_cached_apart():
+    values = {"psd_level_m3": 3e-8, "slope": 3.0}
+    assert E.RailRoughness(seed=1).record_key(values) != E.RailRoughness(seed=2).record_key(values)
+
+
+def test_no_vehicle_sensor_means_no_estimate_and_the_seeded_realisation():
+    ev = types.SimpleNamespace(models=[types.SimpleNamespace(body_sensors=())] * 2)
+    assert estimate_roughness(ev, (0, 1), fade_m=E.FADE_M) is None
+    effect = E.RailRoughness().prepared(ev, (0, 1))
+    assert effect.estimate is None and "seed 1" in effect.record_key({})[0]

@@ -1,0 +1,326 @@
+"""The measured rail roughness: estimated from the vehicle sensors of the fitted runs.
+
+A random roughness can only be compared with a measurement by its band
+levels if its realisation is unknown, and in records of a metre of rail the
+band levels of two realisations of one PSD differ by 2-7 dB: a model with the
+right PSD but another realisation leaves most of the gap (measured with the
+blind trial's campaigns: held-out gaps of 2.1-3.8 dB for six seeds against
+3.0 dB without roughness).  But the rail is the same in every run, and the
+motor-wheel acceleration is, to first order, a linear filter of the
+roughness under the wheels (the axle-box method of roughness measurement).
+So the realisation is estimated from the runs the effect is fitted on and
+predicted for the runs it is judged on.
+
+Forward model (linear, frequency domain, ``e^{i w t}``).  With the
+roughness ``r`` under the leading wheel and the same roughness reaching a
+wheel ``a_j`` metres behind it ``tau_j = a_j / v`` later, the contact forces
+are (the receptance form of eq. 1, Thompson's moving-roughness model)
+
+    P = (A_track + A_vehicle + A_hertz)^-1 z,   z_j = r e^{-i w tau_j},
+
+``A_track`` the track receptance matrix between the contact points
+(:func:`~urva_exudyn.receptance.receptance_matrix`, averaged over a sleeper
+bay), ``A_vehicle`` the free vehicle's
+(:func:`~urva_exudyn.vehicle.vehicle_matrices`), ``A_hertz`` the Hertz
+springs linearised at the static loads, ``1 / (1.5 C_H^(2/3) Q^(1/3))``.  The
+vertical displacement of a vehicle body is ``H_body P`` (``H`` the free
+vehicle's receptance from the contact forces), its velocity and acceleration
+``i w`` and ``-w^2`` times that: :func:`roughness_transfer`.  Tested against
+the time-domain pass-by with a harmonic roughness.
+
+Inverse (Bayesian, linear Gaussian).  The roughness over the stretch of rail
+the runs cover (length ``L``) is a Fourier series
+``r(x) = sum_k a_k cos(2 pi n_k (x - x_0)) + b_k sin(...)``, ``n_k = k / L``
+within the effect's wavelengths (0.02-2 m), faded in after the wheels' start
+(as the effect's profile).  Each vehicle channel's residual
+``d = measured - base model`` (aligned, band-limited) is ``G c + noise``:
+the columns of ``G`` are the channel's time response to each basis function
+(the transfer applied by FFT to the basis function seen by the moving wheel,
+on a grid of 8 s so that lightly damped modes ring out, then band-limited as
+the data).  Noise: white, per channel the robust estimate
+``1.4826 median|diff d| / sqrt 2`` times a common scale ``s``.  Prior: the
+coefficients independent, variance ``S(n_k) / L`` with the PSD
+``S = S0 n^-slope`` (the random-phase model of
+:class:`~urva_exudyn.irregularity.Roughness`).  The posterior mean is
+
+    c = (G^T G / s^2 + P^-1)^-1 G^T d / s^2,
+
+and ``S0``, ``slope`` and ``s`` are estimated by maximising the marginal
+likelihood of the data (type-II maximum likelihood, with standard deviations
+from its Hessian), which is where the effect's fit starts.  Only the fitted
+runs' data enter; the held-out runs contribute no more than the extent of
+rail they cover.
+
+Limits: linear contact (the Hertz spring at the static load; near the step
+the impact makes it nonlinear, which the estimate absorbs as a local error),
+the track receptance averaged over a bay (no sleeper-passing modulation),
+only vehicle sensors inform it (no vehicle sensor: no estimate, and the
+effect falls back to a seeded random realisation), at most
+:data:`MAX_STRETCH_M` of rail around the step.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
+from scipy.optimize import minimize
+
+from ..irregularity import FadedProfile, SampledProfile, roughness_psd
+
+#: wavelengths the roughness spans (m), as the effect's realisation
+WAVELENGTH_M = (0.02, 2.0)
+#: the longest stretch of rail estimated (m); beyond it, data are not used
+MAX_STRETCH_M = 8.0
+#: margin added to the runs' wheel paths (m)
+MARGIN_M = 0.25
+#: length of the time grid on which the basis responses are computed (s): lightly damped modes ring out
+RING_OUT_S = 8.0
+#: track receptance: frequencies (log-spaced) and positions per sleeper bay it is averaged over
+TRACK_FREQUENCIES = 240
+BAY_POSITIONS = 5
+#: bounds of the noise scale s in the marginal likelihood
+NOISE_SCALE_BOUNDS = (0.05, 20.0)
+#: profile sample spacing (m)
+PROFILE_SPACING_M = 1e-3
+#: basis columns convolved at once (memory)
+CHUNK = 64
+
+
+def leading_wheel(vehicle):
+    return max(vehicle.contact_bodies, key=lambda b: b.x_m)
+
+
+def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str = "acceleration") -> np.ndarray:
+    """Response of ``body``'s vertical ``quantity`` per unit roughness under the leading wheel (module docstring).
+
+    ``passby`` supplies the laid track and the wheels' static loads and Hertz
+    constants; the vehicle is taken under ``scenario.conditions`` (tyre
+    stiffness).  Returns complex values, shape of ``frequency_hz`` (all > 0).
+    """
+    from ..receptance import receptance_matrix
+    from ..vehicle import vehicle_matrices, with_conditions
+    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    c = scenario.conditions
+    vehicle = scenario.vehicle
+    if vehicle.tyre is not None:
+        vehicle = with_conditions(vehicle, tyre_stiffness_n_per_m=c.tyre_stiffness_n_per_m)
+    m = vehicle_matrices(vehicle)
+    contacts = list(vehicle.contact_bodies)
+    wheels = [passby.wheel(b.name) for b in contacts]
+    speed = c.speed_m_s
+    # track receptance between the contact points, mid-record, averaged over a bay; smooth: log grid, interpolated
+    x_mid = np.array([w.x_start_m for w in wheels]) + 0.5 * speed * float(passby.time_s[-1])
+    f_track = np.geomspace(max(f.min(), 0.5), max(f.max(), 1.0), TRACK_FREQUENCIES)
+    bay = passby.track.nominal_spacing_m
+    track_c = np.mean([receptance_matrix(passby.track, x_mid + d, f_track)
+                       for d in np.linspace(0.0, bay, BAY_POSITIONS, endpoint=False)], axis=0)
+    log_f, log_fc = np.log(np.clip(f, f_track[0], f_track[-1])), np.log(f_track)
+    track = np.empty((f.size,) + track_c.shape[1:], dtype=complex)
+    for i in range(track_c.shape[1]):
+        for j in range(track_c.shape[2]):
+            track[:, i, j] = (np.interp(log_f, log_fc, track_c[:, i, j].real)
+                              + 1j * np.interp(log_f, log_fc, track_c[:, i, j].imag))
+    w = 2 * np.pi * f
+    dynamic = m.K[None] - w[:, None, None] ** 2 * m.M[None] + 1j * w[:, None, None] * m.D[None]
+    P = np.eye(len(m.dofs))[:, m.contact_mask]
+    to_dofs = np.linalg.solve(dynamic, np.broadcast_to(P, dynamic.shape[:1] + P.shape))   # (f, dofs, contacts)
+    vehicle_h = P.T[None] @ to_dofs
+    hertz = np.diag([1.0 / (1.5 * wh.hertz_constant ** (2 / 3) * wh.static_load_n ** (1 / 3)) for wh in wheels])
+    lead = leading_wheel(vehicle)
+    delay = (lead.x_m - np.array([b.x_m for b in contacts])) / speed
+    z = np.exp(-1j * w[:, None] * delay[None])
+    force = np.linalg.solve(track + vehicle_h + hertz[None], z[..., None])[..., 0]
+    displacement = np.einsum("fc,fc->f", to_dofs[:, m.dofs.index((body, "vertical")), :], force)
+    power = {"displacement": 0, "velocity": 1, "acceleration": 2}[quantity]
+    return (1j * w) ** power * displacement
+
+
+def lead_path_m(model) -> tuple[float, float]:
+    """Positions of the leading wheel at the start and the end of a run's pass-by."""
+    pb = model.base_passby
+    x0 = pb.wheel(leading_wheel(model.scenario.vehicle).name).x_start_m
+    return float(x0), float(x0 + model.speed_m_s * float(pb.time_s[-1]))
+
+
+def noise_std(x: np.ndarray) -> float:
+    """Robust white-noise level: 1.4826 median |diff x| / sqrt 2."""
+    d = np.diff(np.asarray(x, dtype=float))
+    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(2.0)) or float(np.std(d)) or 1.0
+
+
+@dataclass(frozen=True)
+class RoughnessEstimate:
+    """The roughness's posterior given the fitted runs (module docstring).
+
+    ``gram`` = G^T G, ``rhs`` = G^T d, ``energy`` = d^T d over all
+    fitted channels (whitened by each channel's noise level), ``samples`` the
+    number of data; ``fade`` the fade-in of the effect's profile.
+    """
+
+    x_origin_m: float
+    length_m: float
+    wavenumbers: np.ndarray = field(repr=False)
+    gram: np.ndarray = field(repr=False)
+    rhs: np.ndarray = field(repr=False)
+    energy: float
+    samples: int
+    fade: tuple[float, float]
+    channels: tuple[str, ...]
+
+    @property
+    def tag(self) -> str:
+        """A short digest of the data (cache key)."""
+        return hashlib.sha1(np.ascontiguousarray(self.rhs).tobytes()).hexdigest()[:12]
+
+    def prior_variance(self, psd_level_m3: float, slope: float) -> np.ndarray:
+        return np.tile(roughness_psd(self.wavenumbers, psd_level_m3, slope) / self.length_m, 2)
+
+    def coefficients(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> np.ndarray:
+        """Posterior mean of the Fourier coefficients (cosines, then sines)."""
+        s2 = noise_scale ** 2
+        a = self.gram / s2 + np.diag(1.0 / self.prior_variance(psd_level_m3, slope))
+        return np.linalg.solve(a, self.rhs / s2)
+
+    def heights(self, x_m, coefficients: np.ndarray) -> np.ndarray:
+        phase = 2 * np.pi * (np.asarray(x_m, dtype=float)[:, None] - self.x_origin_m) * self.wavenumbers[None]
+        k = self.wavenumbers.size
+        return np.cos(phase) @ coefficients[:k] + np.sin(phase) @ coefficients[k:]
+
+    def profile(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> FadedProfile:
+        """The estimated roughness as a rail profile (faded in like the effect's)."""
+        x = self.x_origin_m + np.arange(0.0, self.length_m + PROFILE_SPACING_M / 2, PROFILE_SPACING_M)
+        r = self.heights(x, self.coefficients(psd_level_m3, slope, noise_scale))
+        return FadedProfile(SampledProfile(x, r, source="estimated roughness"), *self.fade)
+
+    def neg_log_likelihood(self, log_psd: float, slope: float, log_scale: float) -> float:
+        """-log p(d | S0, slope, s) up to a constant (Woodbury forms, module docstring)."""
+        s2 = math.exp(2 * log_scale)
+        p = self.prior_variance(math.exp(log_psd), slope)
+        a = self.gram / s2 + np.diag(1.0 / p)
+        try:
+            chol = np.linalg.cholesky(a)
+        except np.linalg.LinAlgError:
+            return math.inf
+        y = np.linalg.solve(chol, self.rhs / s2)
+        quadratic = self.energy / s2 - float(y @ y)
+        log_det = float(np.sum(np.log(p))) + 2.0 * float(np.sum(np.log(np.diag(chol)))) + self.samples * math.log(s2)
+        return 0.5 * (quadratic + log_det)
+
+    def hyperparameters(self, bounds: dict) -> dict:
+        """Maximum-likelihood S0, slope and noise scale with standard deviations (module docstring).
+
+        ``bounds``: (lower, upper) of ``psd_level_m3`` and ``slope`` (the effect's parameter bounds).
+        """
+        lo_p, hi_p = (math.log(b) for b in bounds["psd_level_m3"])
+        box = [(lo_p, hi_p), tuple(bounds["slope"]), tuple(math.log(b) for b in NOISE_SCALE_BOUNDS)]
+        def fun(u):
+            return self.neg_log_likelihood(*u)
+
+        starts = [(math.log(s0), sl, 0.0) for s0 in (1e-8, 1e-7) for sl in (2.5, 3.5)]
+        best = min((minimize(fun, np.clip(u0, [b[0] for b in box], [b[1] for b in box]), method="L-BFGS-B",
+                             bounds=box) for u0 in starts), key=lambda r: r.fun)
+        u = best.x
+        std = _hessian_std(fun, u, box)
+        return {"psd_level_m3": float(math.exp(u[0])), "slope": float(u[1]), "noise_scale": float(math.exp(u[2])),
+                "psd_level_m3_std": float(math.exp(u[0]) * std[0]), "slope_std": float(std[1])}
+
+    def rms_m(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> float:
+        c = self.coefficients(psd_level_m3, slope, noise_scale)
+        return float(math.sqrt(0.5 * float(c @ c)))
+
+
+def _hessian_std(fun, u, box, h: float = 1e-2) -> np.ndarray:
+    """Standard deviations from the finite-difference Hessian of a negative log-likelihood
+    (inf where a parameter sits at its bound or the Hessian is not positive definite)."""
+    n = len(u)
+    hess = np.empty((n, n))
+    f0 = fun(u)
+    for i in range(n):
+        for j in range(i, n):
+            e_i, e_j = np.eye(n)[i] * h, np.eye(n)[j] * h
+            value = (fun(u + e_i + e_j) - fun(u + e_i - e_j) - fun(u - e_i + e_j) + fun(u - e_i - e_j)) / (4 * h * h) \
+                if i != j else (fun(u + e_i) - 2 * f0 + fun(u - e_i)) / (h * h)
+            hess[i, j] = hess[j, i] = value
+    try:
+        cov = np.linalg.inv(hess)
+        std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        if np.any(np.diag(cov) <= 0):
+            raise np.linalg.LinAlgError
+    except np.linalg.LinAlgError:
+        return np.full(n, math.inf)
+    at_bound = [min(abs(u[i] - box[i][0]), abs(u[i] - box[i][1])) < 1e-6 for i in range(n)]
+    return np.where(at_bound, math.inf, std)
+
+
+def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> RoughnessEstimate | None:
+    """The roughness posterior from the vehicle sensors of ``fit_runs`` (module docstring); None when
+    those runs have no vehicle sensor.  ``fade_m``: the effect's fade-in past the leading wheel's start."""
+    models = [ev.models[i] for i in fit_runs]
+    if not any(m.body_sensors for m in models):
+        return None
+    lo = min(lead_path_m(m)[0] for m in ev.models) - MARGIN_M
+    hi = max(lead_path_m(m)[1] for m in ev.models) + MARGIN_M
+    step = models[0].scenario.conditions.step_position_m
+    lo, hi = max(lo, step - MAX_STRETCH_M / 2), min(hi, step + MAX_STRETCH_M / 2)
+    length = hi - lo
+    k = np.arange(1, int(length / WAVELENGTH_M[0]) + 1)
+    n = k / length
+    n = n[(n >= 1.0 / WAVELENGTH_M[1]) & (n <= 1.0 / WAVELENGTH_M[0])]
+    start = max(w.x_start_m for w in models[0].base_passby.wheels)
+    fade = (start + fade_m[0], start + fade_m[1])
+    weight = FadedProfile(SampledProfile(np.array([lo, hi]), np.ones(2)), *fade).weight
+    gram = np.zeros((2 * n.size, 2 * n.size))
+    rhs = np.zeros(2 * n.size)
+    energy, samples, channels = 0.0, 0, []
+    from .effects import NONE
+    for i, model in zip(fit_runs, models):
+        aligned, _ = ev.aligned(NONE, {}, i)
+        for sensor in model.body_sensors:
+            name = sensor.name
+            if name not in aligned.meas or aligned.quantities.get(name) is None:
+                continue
+            g, d = _channel_system(model, aligned, sensor.body, aligned.quantities[name], name, n, lo, weight,
+                                   (lo, hi))
+            sigma = noise_std(aligned.meas[name])
+            g, d = g / sigma, d / sigma
+            gram += g.T @ g
+            rhs += g.T @ d
+            energy += float(d @ d)
+            samples += d.size
+            channels.append(f"{model.run.name}/{name}")
+    if not channels:
+        return None
+    return RoughnessEstimate(lo, length, n, gram, rhs, energy, samples, fade, tuple(channels))
+
+
+def _channel_system(model, aligned, body, quantity, name, n, x_origin, weight, stretch):
+    """(G, d) of one channel: the basis responses and the residual at the samples whose wheel is on the stretch."""
+    from .align import band_gain
+    rate = aligned.rate_hz
+    t_end = float(aligned.time_s[-1])
+    nt = round(t_end * rate) + 2
+    n_fft = next_fast_len(nt + int(RING_OUT_S * rate))
+    f = rfftfreq(n_fft, 1.0 / rate)
+    transfer = np.zeros(f.size, dtype=complex)
+    transfer[1:] = roughness_transfer(model.scenario, model.base_passby, f[1:], body, quantity)
+    transfer *= band_gain(f, aligned.band_hz)
+    t = np.arange(nt) / rate
+    x0 = lead_path_m(model)[0]
+    x = x0 + model.speed_m_s * t
+    x_at_samples = x0 + model.speed_m_s * aligned.time_s
+    keep = (x_at_samples >= stretch[0]) & (x_at_samples <= stretch[1])
+    g = np.empty((int(keep.sum()), 2 * n.size))
+    fade = weight(x)
+    for j0 in range(0, 2 * n.size, CHUNK):
+        cols = np.arange(j0, min(j0 + CHUNK, 2 * n.size))
+        k = cols % n.size
+        phase = 2 * np.pi * (x[:, None] - x_origin) * n[k][None]
+        basis = np.where(cols[None] < n.size, np.cos(phase), np.sin(phase)) * fade[:, None]
+        response = irfft(rfft(basis, n_fft, axis=0) * transfer[:, None], n_fft, axis=0)[:nt]
+        for c, column in zip(cols, response.T):
+            g[:, c] = np.interp(aligned.time_s[keep], t, column)
+    d = (aligned.meas[name] - aligned.sim[name])[keep]
+    return g, d
