@@ -10,7 +10,7 @@ import pytest
 
 from urva_exudyn.diagnose import effects as E
 from urva_exudyn.diagnose.blind import TRIAL_OVERRIDES, virtual_campaign
-from urva_exudyn.diagnose.fit import Evaluator, split_runs
+from urva_exudyn.diagnose.fit import Evaluator, fit_effect, parameter_uncertainty, split_runs
 from urva_exudyn.diagnose.gap import scalar_gap
 from urva_exudyn.diagnose.roughness import (
     estimate_roughness,
@@ -109,3 +109,19 @@ def test_no_vehicle_sensor_means_no_estimate_and_the_seeded_realisation():
     assert estimate_roughness(ev, (0, 1), fade_m=E.FADE_M) is None
     effect = E.RailRoughness().prepared(ev, (0, 1))
     assert effect.estimate is None and "seed 1" in effect.record_key({})[0]
+
+
+def test_the_roughness_fit_takes_the_likelihood_estimate_and_its_uncertainty(roughness_campaign):
+    """With a measured realisation the parameters are not refined on the gap (it barely depends on them):
+    the fit evaluates the likelihood point once on the fitted and once on the held-out runs, and the
+    reported standard deviations are the likelihood's."""
+    _, _, ev = roughness_campaign
+    fit, held = split_runs(ev.runs)
+    effect = E.RailRoughness().prepared(ev, fit)
+    result = fit_effect(ev, effect, fit, held)
+    like = effect.likelihood
+    assert result.parameters == {"psd_level_m3": like["psd_level_m3"], "slope": like["slope"]}
+    assert result.evaluations == 2          # the likelihood point on the fitted, then on the held-out runs
+    std = parameter_uncertainty(ev, effect, result.parameters, fit)
+    assert std == {"psd_level_m3": like["psd_level_m3_std"], "slope": like["slope_std"]}
+    assert 0 < std["psd_level_m3"] < like["psd_level_m3"] and 0 < std["slope"] < 1

@@ -38,8 +38,10 @@ The catalogue (signature = where it shows: sensor, band, window):
     (:mod:`~urva_exudyn.diagnose.roughness`: the residual measured - base
     model deconvolved with the linearised roughness-to-sensor transfer, the
     PSD as the Gaussian prior; S0 and slope start from their
-    marginal-likelihood estimate, reported in ``derived`` with standard
-    deviations) and predicted for the held-out runs.  Without a vehicle
+    marginal-likelihood estimate, which is also the fitted value: the gap
+    barely depends on them once the waveform is measured; their standard
+    deviations come from the likelihood's Hessian) and predicted for the
+    held-out runs.  Without a vehicle
     sensor the realisation is the seeded one (:data:`ROUGHNESS_SEED`), and
     only band levels can match.  Signature: a gap in every window, foremost
     ``before`` (where the base model is at rest), in the motor-wheel
@@ -288,6 +290,17 @@ class Effect:
     def grid(self, model: RunModel) -> list[dict]:
         return [self.defaults()]
 
+    @property
+    def refine(self) -> bool:
+        """Whether the fit refines the best grid point by least squares (False: the effect's grid
+        point is its own estimate, e.g. a maximum-likelihood one)."""
+        return True
+
+    def own_uncertainty(self, values: Mapping[str, float]) -> dict | None:
+        """Standard deviations of the parameters where the effect estimates them itself (None: the
+        fit's Jacobian gives them)."""
+        return None
+
     def prepared(self, ev, fit_runs) -> Effect:
         """The effect ready to be fitted on ``fit_runs`` of the evaluator ``ev``: effects that learn
         something from those runs' data before the fit (``rail_roughness``: its realisation) return a
@@ -411,6 +424,16 @@ class RailRoughness(Effect):
         bounds = {p.name: (p.lower, p.upper) for p in self.parameters}
         return dataclasses.replace(self, estimate=estimate, likelihood=estimate.hyperparameters(bounds))
 
+    @property
+    def refine(self):
+        # with a measured realisation the gap barely depends on S0 and slope: the likelihood sets them
+        return self.likelihood is None
+
+    def own_uncertainty(self, values):
+        if self.likelihood is None:
+            return None
+        return {p.name: self.likelihood[f"{p.name}_std"] for p in self.parameters}
+
     def grid(self, model):
         if self.likelihood is not None:
             return [{p.name: self.likelihood[p.name] for p in self.parameters}]
@@ -446,9 +469,6 @@ class RailRoughness(Effect):
                                                                like["noise_scale"]),
                         "estimated_from_channels": len(self.estimate.channels),
                         "estimated_stretch_m": self.estimate.length_m,
-                        "psd_level_m3_likelihood": like["psd_level_m3"],
-                        "psd_level_m3_likelihood_std": like["psd_level_m3_std"],
-                        "slope_likelihood": like["slope"], "slope_likelihood_std": like["slope_std"],
                         "noise_scale_likelihood": like["noise_scale"]})
         return out
 

@@ -17,7 +17,8 @@ Fit of one effect (:func:`fit_effect`):
 1. its grid (:meth:`~urva_exudyn.diagnose.effects.Effect.grid`: a few
    starting points; integer parameters such as a sleeper index only there)
    is evaluated on the fitted runs and the best point kept;
-2. from it, the continuous parameters are refined by
+2. from it (unless the effect estimates its parameters itself, ``refine`` False:
+   ``rail_roughness`` with a measured realisation), the continuous parameters are refined by
    ``scipy.optimize.least_squares`` (trust region, bounds) on the cell
    residual vector (:func:`~urva_exudyn.diagnose.gap.residual_vector`) in
    unit coordinates (log for log parameters), forward differences of step
@@ -217,7 +218,7 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
             g = scalar_gap(ev.gaps(effect, point, fit_runs))
             if g < best_gap:
                 best_values, best_gap = dict(point), g
-        free = [p for p in effect.parameters if not p.integer]
+        free = [p for p in effect.parameters if not p.integer] if effect.refine else []
         if free:
             budget = 4 * (len(free) + 1) if max_evaluations is None else int(max_evaluations)
             state = {"values": best_values, "gap": best_gap, "left": budget}
@@ -259,7 +260,11 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
 
 def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, float],
                           fit_runs: Sequence[int]) -> dict[str, float]:
-    """Standard deviations of the continuous parameters from the Jacobian (module docstring)."""
+    """Standard deviations of the continuous parameters from the Jacobian (module docstring), or the
+    effect's own (:meth:`~urva_exudyn.diagnose.effects.Effect.own_uncertainty`) where it estimates them."""
+    own = effect.own_uncertainty(values)
+    if own is not None:
+        return own
     free = [p for p in effect.parameters if not p.integer]
     if not free:
         return {}

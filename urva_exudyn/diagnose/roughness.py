@@ -47,7 +47,7 @@ coefficients independent, variance ``S(n_k) / L`` with the PSD
 
 and ``S0``, ``slope`` and ``s`` are estimated by maximising the marginal
 likelihood of the data (type-II maximum likelihood, with standard deviations
-from its Hessian), which is where the effect's fit starts.  Only the fitted
+from its Hessian): the effect's fitted values.  Only the fitted
 runs' data enter; the held-out runs contribute no more than the extent of
 rail they cover.
 
