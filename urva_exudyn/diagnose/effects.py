@@ -25,7 +25,8 @@ The catalogue (signature = where it shows: sensor, band, window):
     the same in every run, e.g. a tram leaving the same stop; a flat recurs
     every 2 pi R, 2.1 m, so a short record holds one impact).  The fit starts
     around the position of the largest residual in the fitted runs' vehicle
-    sensors (:func:`locate_impact_x_m`): a misplaced flat of a few
+    sensors (:func:`locate_impact_x_m`; on a coarse grid if that lies outside
+    the bounds or there is no vehicle sensor): a misplaced flat of a few
     centimetres leaves a gap the least-squares steps cannot see through.  Signature: an
     extra impact in the motor-wheel acceleration, broadband 50-500 Hz, in
     the window where it falls (often ``before``), repeated in the ground.
@@ -37,11 +38,10 @@ The catalogue (signature = where it shows: sensor, band, window):
     estimated from the fitted runs' vehicle sensors
     (:mod:`~urva_exudyn.diagnose.roughness`: the residual measured - base
     model deconvolved with the linearised roughness-to-sensor transfer, the
-    PSD as the Gaussian prior; S0 and slope start from their
-    marginal-likelihood estimate, which is also the fitted value: the gap
-    barely depends on them once the waveform is measured; their standard
-    deviations come from the likelihood's Hessian) and predicted for the
-    held-out runs.  Without a vehicle
+    PSD as the Gaussian prior; S0 and slope are their marginal-likelihood
+    estimate, with standard deviations from the likelihood's Hessian, not
+    refined on the gap, which barely depends on them once the waveform is
+    measured) and predicted for the held-out runs.  Without a vehicle
     sensor the realisation is the seeded one (:data:`ROUGHNESS_SEED`), and
     only band levels can match.  Signature: a gap in every window, foremost
     ``before`` (where the base model is at rest), in the motor-wheel
@@ -378,9 +378,9 @@ class WheelFlat(Effect):
         return self if located is None else dataclasses.replace(self, located_x_m=located)
 
     def grid(self, model):
-        if self.located_x_m is None:
-            return [{"depth_m": 3e-4, "impact_x_m": x} for x in np.linspace(-0.2, 0.2, 5)]
         p = self.parameters[1]
+        if self.located_x_m is None or not p.lower <= self.located_x_m <= p.upper:
+            return [{"depth_m": 3e-4, "impact_x_m": x} for x in np.linspace(-0.2, 0.2, 5)]
         return [{"depth_m": d, "impact_x_m": min(p.upper, max(p.lower, self.located_x_m + dx))}
                 for dx in LOCATED_OFFSETS_M for d in (2e-4, 5e-4)]
 

@@ -151,7 +151,7 @@ def noise_std(x: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d)) / math.sqrt(2.0)) or float(np.std(d)) or 1.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RoughnessEstimate:
     """The roughness's posterior given the fitted runs (module docstring).
 
@@ -269,7 +269,7 @@ def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> Roughnes
     k = np.arange(1, int(length / WAVELENGTH_M[0]) + 1)
     n = k / length
     n = n[(n >= 1.0 / WAVELENGTH_M[1]) & (n <= 1.0 / WAVELENGTH_M[0])]
-    start = max(w.x_start_m for w in models[0].base_passby.wheels)
+    start = max(lead_path_m(m)[0] for m in ev.models)        # every run starts on a smooth rail
     fade = (start + fade_m[0], start + fade_m[1])
     weight = FadedProfile(SampledProfile(np.array([lo, hi]), np.ones(2)), *fade).weight
     gram = np.zeros((2 * n.size, 2 * n.size))
