@@ -65,10 +65,17 @@ def env_with_tests() -> dict:
     return dict(os.environ, PYTHONPATH=os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
 
 
-def interrupt_after(command: list[str], cases_dir: Path, finished: int, sig: int, cwd: Path) -> int:
+#: seconds per case in the interrupted sweeps: long enough that the signal surely lands while cases remain
+#: (with 0.3 s a stalled test process once saw the sweep finish before its Ctrl-C arrived)
+INTERRUPTED_CASE_SECONDS = "1.0"
+
+
+def interrupt_after(command: list[str], cases_dir: Path, finished: int, sig: int, cwd: Path, total: int = 8) -> int:
     """Run ``command`` in its own process group; once ``finished`` case files exist, send ``sig``
-    to the whole group (as a terminal's Ctrl-C or a kill of the job would); return the exit code."""
-    process = subprocess.Popen(command, cwd=cwd, env=env_with_tests(), start_new_session=True,
+    to the whole group (as a terminal's Ctrl-C or a kill of the job would); return the exit code.
+    ``total``: the sweep's number of cases (some must be left when the signal lands)."""
+    env = dict(env_with_tests(), SWEEP_CASE_SECONDS=INTERRUPTED_CASE_SECONDS)
+    process = subprocess.Popen(command, cwd=cwd, env=env, start_new_session=True,
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     try:
@@ -78,7 +85,10 @@ def interrupt_after(command: list[str], cases_dir: Path, finished: int, sig: int
             time.sleep(0.01)
         assert process.poll() is None, "the sweep finished before it could be interrupted"
         os.killpg(process.pid, sig)
-        return process.wait(timeout=30)
+        code = process.wait(timeout=30)
+        left = total - len(list(cases_dir.glob("*.json")))
+        assert left > 0, f"all cases were done when the signal landed (exit code {code}): {process.stderr.read()}"
+        return code
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
