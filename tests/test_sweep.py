@@ -65,18 +65,20 @@ def env_with_tests() -> dict:
     return dict(os.environ, PYTHONPATH=os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
 
 
-#: seconds per case in the interrupted sweeps: long enough that the signal surely lands while cases remain
-#: (with 0.3 s a stalled test process once saw the sweep finish before its Ctrl-C arrived)
-INTERRUPTED_CASE_SECONDS = "1.0"
+def _default_sigint() -> None:
+    """In the child before exec: Ctrl-C at its default, as in a terminal.  A test run started in the
+    background (``cmd &`` in a non-interactive shell) inherits SIGINT ignored, and Python then keeps it
+    ignored, so the sweep would never see the Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def interrupt_after(command: list[str], cases_dir: Path, finished: int, sig: int, cwd: Path, total: int = 8) -> int:
     """Run ``command`` in its own process group; once ``finished`` case files exist, send ``sig``
     to the whole group (as a terminal's Ctrl-C or a kill of the job would); return the exit code.
     ``total``: the sweep's number of cases (some must be left when the signal lands)."""
-    env = dict(env_with_tests(), SWEEP_CASE_SECONDS=INTERRUPTED_CASE_SECONDS)
-    process = subprocess.Popen(command, cwd=cwd, env=env, start_new_session=True,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(command, cwd=cwd, env=env_with_tests(), start_new_session=True,
+                               preexec_fn=_default_sigint, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True)
     deadline = time.monotonic() + 60
     try:
         while len(list(cases_dir.glob("*.json"))) < finished:
@@ -87,7 +89,8 @@ def interrupt_after(command: list[str], cases_dir: Path, finished: int, sig: int
         os.killpg(process.pid, sig)
         code = process.wait(timeout=30)
         left = total - len(list(cases_dir.glob("*.json")))
-        assert left > 0, f"all cases were done when the signal landed (exit code {code}): {process.stderr.read()}"
+        assert left > 0, (f"all {total} cases were done after the signal (exit code {code}): was it "
+                          f"ignored? {process.stderr.read()}")
         return code
     finally:
         if process.poll() is None:
