@@ -10,7 +10,12 @@ import pytest
 
 from urva_exudyn.diagnose import effects as E
 from urva_exudyn.diagnose.blind import TRIAL_OVERRIDES, virtual_campaign
-from urva_exudyn.diagnose.fit import Evaluator, fit_effect, parameter_uncertainty, split_runs
+from urva_exudyn.diagnose.fit import (
+    Evaluator,
+    fit_effect,
+    parameter_uncertainty,
+    split_runs,
+)
 from urva_exudyn.diagnose.gap import scalar_gap
 from urva_exudyn.diagnose.roughness import (
     estimate_roughness,
@@ -40,7 +45,7 @@ def test_transfer_matches_the_time_domain_response_to_a_harmonic_roughness(speed
                              np.ones(late.sum())])
     (c, s, _), *_ = np.linalg.lstsq(basis, passby.bodies["motor_wheel"].acceleration_m_s2[late], rcond=None)
     simulated = c - 1j * s                                   # a(t) = Re(simulated e^{i w t})
-    lead = max(scenario.vehicle.contact_bodies, key=lambda b: b.x_m)
+    lead = scenario.vehicle.leading_contact
     x0 = passby.wheel(lead.name).x_start_m
     # r(t) = amplitude sin(2 pi (x0 + v t) / wavelength) = Re(-i amplitude e^{i 2 pi x0 / wavelength} e^{i w t})
     roughness = -1j * amplitude * np.exp(2j * np.pi * x0 / wavelength)

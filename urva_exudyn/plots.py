@@ -178,7 +178,7 @@ def model_figure(result):
     from matplotlib.patches import Circle, Rectangle
     pb, scenario = result.passby, result.scenario
     vehicle, track = scenario.vehicle, pb.track
-    lead = max(vehicle.contact_bodies, key=lambda b: b.x_m)
+    lead = vehicle.leading_contact
     start = pb.wheel(lead.name).x_start_m - lead.x_m
     times = pb.phase_times_s(lead.name)
     x_ref = start + pb.speed_m_s * (times[0] if times is not None else 0.0)

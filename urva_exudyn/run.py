@@ -154,7 +154,7 @@ def write_wave_field(result: RunResult, out_dir: Path, *, half_width_m: float = 
     from .soil import surface_map
     from .soil.plots import animate_surface, plot_surface_snapshot
     pb = result.passby
-    lead = max(result.scenario.vehicle.contact_bodies, key=lambda b: b.x_m)
+    lead = result.scenario.vehicle.leading_contact
     times = pb.phase_times_s(lead.name)
     t0 = 0.0 if times is None else max(times[0] - 0.01, 0.0)
     t1 = min(t0 + 0.13, float(pb.time_s[-1]))

@@ -128,6 +128,11 @@ class Vehicle:
         return tuple(b for b in self.bodies if b.contact)
 
     @property
+    def leading_contact(self) -> Body:
+        """The contact body farthest forward (+x): the first to meet the step."""
+        return max(self.contact_bodies, key=lambda b: b.x_m)
+
+    @property
     def mass_kg(self) -> float:
         return float(sum(b.mass_kg for b in self.bodies))
 
@@ -449,6 +454,13 @@ def contact_receptance(vehicle: Vehicle, frequencies_hz) -> np.ndarray:
     (n_frequencies, n_contacts, n_contacts); f must be > 0 (the free vehicle
     has rigid-body modes).
     """
+    m = vehicle_matrices(vehicle)
+    return dof_receptance(vehicle, frequencies_hz)[:, m.contact_mask, :]
+
+
+def dof_receptance(vehicle: Vehicle, frequencies_hz) -> np.ndarray:
+    """Receptance of the free vehicle from upward forces at its contact bodies to every coordinate
+    (order of :attr:`VehicleMatrices.dofs`), shape (n_frequencies, n_dofs, n_contacts); f > 0."""
     f = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
     if np.any(f <= 0) or not np.all(np.isfinite(f)):
         raise InputError("must be finite and > 0 Hz (the free vehicle has rigid-body modes)",
@@ -457,7 +469,7 @@ def contact_receptance(vehicle: Vehicle, frequencies_hz) -> np.ndarray:
     w = 2 * np.pi * f[:, None, None]
     A = m.K[None] - w**2 * m.M[None] + 1j * w * m.D[None]
     P = np.eye(len(m.dofs))[:, m.contact_mask]
-    return P.T[None] @ np.linalg.solve(A, np.broadcast_to(P, A.shape[:1] + P.shape))
+    return np.linalg.solve(A, np.broadcast_to(P, A.shape[:1] + P.shape))
 
 
 # ---------------------------------------------------------------------------

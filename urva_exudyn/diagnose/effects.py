@@ -332,10 +332,6 @@ def record_job(args):
     return effect.apply(model, values)
 
 
-def _leading_wheel(scenario):
-    return max(scenario.vehicle.contact_bodies, key=lambda b: b.x_m)
-
-
 #: grid of the flat's impact position around the located one (m): the acceleration peaks when the wheel
 #: strikes the far end of the flat, a little after its centre met the rail
 LOCATED_OFFSETS_M = (-0.03, -0.015, 0.0)
@@ -387,7 +383,7 @@ class WheelFlat(Effect):
     def passby_inputs(self, model, values):
         from ..irregularity import FlattedWheel
         sc = model.scenario
-        wheel = _leading_wheel(sc)
+        wheel = sc.vehicle.leading_contact
         radius = wheel.wheel_radius_m or sc.conditions.wheel_radius_m
         angle = (sc.conditions.step_position_m + values["impact_x_m"]) / radius
         return {"wheel_geometry": {wheel.name: FlattedWheel(radius, values["depth_m"], angle)}}
@@ -396,7 +392,7 @@ class WheelFlat(Effect):
         return model.from_passby(model.passby(self.record_key(values), **self.passby_inputs(model, values)))
 
     def derived(self, values, model=None):
-        radius = 0.34 if model is None else (_leading_wheel(model.scenario).wheel_radius_m
+        radius = 0.34 if model is None else (model.scenario.vehicle.leading_contact.wheel_radius_m
                                              or model.scenario.conditions.wheel_radius_m)
         d = values["depth_m"]
         return {"length_m": 2.0 * math.sqrt(max(2 * radius * d - d * d, 0.0))}

@@ -69,6 +69,7 @@ from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
 from scipy.optimize import minimize
 
 from ..irregularity import FadedProfile, SampledProfile, roughness_psd
+from .effects import NONE
 
 #: wavelengths the roughness spans (m), as the effect's realisation
 WAVELENGTH_M = (0.02, 2.0)
@@ -89,10 +90,6 @@ PROFILE_SPACING_M = 1e-3
 CHUNK = 64
 
 
-def leading_wheel(vehicle):
-    return max(vehicle.contact_bodies, key=lambda b: b.x_m)
-
-
 def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str = "acceleration") -> np.ndarray:
     """Response of ``body``'s vertical ``quantity`` per unit roughness under the leading wheel (module docstring).
 
@@ -101,7 +98,7 @@ def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str 
     stiffness).  Returns complex values, shape of ``frequency_hz`` (all > 0).
     """
     from ..receptance import receptance_matrix
-    from ..vehicle import vehicle_matrices, with_conditions
+    from ..vehicle import dof_receptance, vehicle_matrices, with_conditions
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     c = scenario.conditions
     vehicle = scenario.vehicle
@@ -124,12 +121,10 @@ def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str 
             track[:, i, j] = (np.interp(log_f, log_fc, track_c[:, i, j].real)
                               + 1j * np.interp(log_f, log_fc, track_c[:, i, j].imag))
     w = 2 * np.pi * f
-    dynamic = m.K[None] - w[:, None, None] ** 2 * m.M[None] + 1j * w[:, None, None] * m.D[None]
-    P = np.eye(len(m.dofs))[:, m.contact_mask]
-    to_dofs = np.linalg.solve(dynamic, np.broadcast_to(P, dynamic.shape[:1] + P.shape))   # (f, dofs, contacts)
-    vehicle_h = P.T[None] @ to_dofs
+    to_dofs = dof_receptance(vehicle, f)                                  # (f, dofs, contacts)
+    vehicle_h = to_dofs[:, m.contact_mask, :]
     hertz = np.diag([1.0 / (1.5 * wh.hertz_constant ** (2 / 3) * wh.static_load_n ** (1 / 3)) for wh in wheels])
-    lead = leading_wheel(vehicle)
+    lead = vehicle.leading_contact
     delay = (lead.x_m - np.array([b.x_m for b in contacts])) / speed
     z = np.exp(-1j * w[:, None] * delay[None])
     force = np.linalg.solve(track + vehicle_h + hertz[None], z[..., None])[..., 0]
@@ -141,7 +136,7 @@ def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str 
 def lead_path_m(model) -> tuple[float, float]:
     """Positions of the leading wheel at the start and the end of a run's pass-by."""
     pb = model.base_passby
-    x0 = pb.wheel(leading_wheel(model.scenario.vehicle).name).x_start_m
+    x0 = pb.wheel(model.scenario.vehicle.leading_contact.name).x_start_m
     return float(x0), float(x0 + model.speed_m_s * float(pb.time_s[-1]))
 
 
@@ -275,7 +270,6 @@ def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> Roughnes
     gram = np.zeros((2 * n.size, 2 * n.size))
     rhs = np.zeros(2 * n.size)
     energy, samples, channels = 0.0, 0, []
-    from .effects import NONE
     for i, model in zip(fit_runs, models):
         aligned, _ = ev.aligned(NONE, {}, i)
         for sensor in model.body_sensors:
