@@ -5,7 +5,7 @@ campaign is made with the model (the effect with random parameters, sensor
 noise, a random time origin; the truth sealed away), diagnosed, and scored.
 Prints one row per effect and the confusion matrix; exits 1 if an effect is
 not named first, or if its held-out gap does not shrink by at least half.
-About 1-1.5 minutes per effect on 2 cores.
+About a minute per effect on 2 cores.
 
     python benchmarks/bench_blind_trial.py [--effects E ...] [--seed 5]
 """

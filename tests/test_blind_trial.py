@@ -1,7 +1,7 @@
 """Blind trial: virtual campaigns (four standard runs, short records) with a hidden effect, diagnosed and scored.
 
-A small trial (a source effect, a soil effect and none) runs here; every other effect of the
-catalogue is checked by ``benchmarks/bench_blind_trial.py`` (one diagnosis takes 1-1.5 minutes on
+A small trial (two source effects, a soil effect and none) runs here; every other effect of the
+catalogue is checked by ``benchmarks/bench_blind_trial.py`` (a case takes about a minute on
 2 cores, too long for all of them in the test suite).  Every diagnosis ranks the whole catalogue.  The virtual measurements come
 from the same model (inverse crime, apart from noise, time origin and the
 roughness realisation): these tests check the diagnosis, not the model.
@@ -25,13 +25,13 @@ def scenario():
 @pytest.fixture(scope="module")
 def trial(scenario, tmp_path_factory):
     out = tmp_path_factory.mktemp("blind")
-    return out, blind_trial(scenario, out, effects=["wheel_flat", "soil_damping", "none"], seed=11)
+    return out, blind_trial(scenario, out, effects=["wheel_flat", "soil_damping", "none", "rail_roughness"], seed=11)
 
 
 @pytest.mark.slow
 def test_small_blind_trial_identifies_every_case(trial):
     out, result = trial
-    assert [c.truth for c in result.cases] == ["wheel_flat", "soil_damping", "none"]
+    assert [c.truth for c in result.cases] == ["wheel_flat", "soil_damping", "none", "rail_roughness"]
     assert result.accuracy == 1.0, result.table()
     for c in result.cases:
         if c.truth != "none":

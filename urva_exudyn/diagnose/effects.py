@@ -405,7 +405,8 @@ class RailRoughness(Effect):
     needs_passby: bool = True
     parameters: tuple = (Parameter("psd_level_m3", 1e-9, 1e-6, 3e-8, "m^3", log=True),
                          Parameter("slope", 2.0, 4.0, 3.0, "-"))
-    description: str = "random rail-head roughness over the whole track"
+    description: str = ("random rail-head roughness over the whole track (its realisation estimated from "
+                        "the fitted runs' vehicle sensors)")
     seed: int = ROUGHNESS_SEED     # realisation when there is no estimate (and for virtual measurements)
     #: the realisation estimated from the fitted runs (:mod:`~urva_exudyn.diagnose.roughness`), set by prepared()
     estimate: object = field(default=None, compare=False, repr=False)
