@@ -19,7 +19,6 @@ from urva_exudyn.diagnose.fit import (
 from urva_exudyn.diagnose.gap import scalar_gap
 from urva_exudyn.diagnose.roughness import (
     estimate_roughness,
-    lead_path_m,
     roughness_transfer,
 )
 from urva_exudyn.irregularity import SampledProfile
@@ -85,7 +84,7 @@ def test_estimate_recovers_the_roughness_and_halves_the_held_out_gap(roughness_c
     assert values["psd_level_m3"] / 3 < like["psd_level_m3"] < 3 * values["psd_level_m3"]
     truth = E.RailRoughness(seed=4242).passby_inputs(ev.models[fit[0]], values)["profile"].parts[1]
     estimated = effect.estimate.profile(like["psd_level_m3"], like["slope"], like["noise_scale"])
-    x = np.arange(effect.estimate.fade[1], max(lead_path_m(ev.models[i])[1] for i in fit), 1e-3)
+    x = np.arange(effect.estimate.fade[1], max(ev.models[i].lead_path_m[1] for i in fit), 1e-3)
     r_true, r_est = _band(truth.height(x), 1e-3), _band(estimated.height(x), 1e-3)
     assert np.corrcoef(r_true, r_est)[0, 1] > 0.9
     assert np.std(r_est) == pytest.approx(np.std(r_true), rel=0.3)

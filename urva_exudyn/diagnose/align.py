@@ -31,6 +31,7 @@ The steps, in the order :func:`align` applies them:
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -231,6 +232,13 @@ def fractional_shift(x: np.ndarray, samples: float, *, axis: int = -1) -> np.nda
 
 # ---------------------------------------------------------------------------
 # alignment
+
+
+def noise_std(x: np.ndarray) -> float:
+    """Robust white-noise level of a record: 1.4826 median |diff x| / sqrt 2 (an impact or a
+    short event barely moves the median)."""
+    d = np.diff(np.asarray(x, dtype=float))
+    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(2.0)) or float(np.std(d)) or 1.0
 
 
 def _rate_of(time_s: np.ndarray, source: str) -> float:

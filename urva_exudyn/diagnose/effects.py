@@ -207,6 +207,13 @@ class RunModel:
     def speed_m_s(self) -> float:
         return self.scenario.conditions.speed_m_s
 
+    @property
+    def lead_path_m(self) -> tuple[float, float]:
+        """Positions of the leading wheel at the start and at the end of the base pass-by."""
+        pb = self.base_passby
+        x0 = pb.wheel(self.scenario.vehicle.leading_contact.name).x_start_m
+        return float(x0), float(x0 + self.speed_m_s * float(pb.time_s[-1]))
+
     def propagate(self, passby, soil=None):
         """Ground motion at the run's ground sensors (the paper's independent sleepers)."""
         from ..soil import propagate
@@ -341,7 +348,7 @@ def locate_impact_x_m(ev, fit_runs) -> float | None:
     """Where an unmodelled impact struck, from the fitted runs' vehicle sensors: the position of the
     leading wheel (m from the step) at the largest residual |measured - base model| relative to the
     channel's noise level, over all fitted runs' vehicle channels.  None without a vehicle sensor."""
-    from .roughness import lead_path_m, noise_std
+    from .align import noise_std
     best, located = 0.0, None
     for i in fit_runs:
         model = ev.models[i]
@@ -353,7 +360,7 @@ def locate_impact_x_m(ev, fit_runs) -> float | None:
             k = int(np.argmax(residual))
             score = float(residual[k]) / noise_std(aligned.meas[sensor.name])
             if score > best:
-                x = lead_path_m(model)[0] + model.speed_m_s * float(aligned.time_s[k])
+                x = model.lead_path_m[0] + model.speed_m_s * float(aligned.time_s[k])
                 best, located = score, x - model.scenario.conditions.step_position_m
     return located
 

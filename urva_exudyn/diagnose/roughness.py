@@ -69,6 +69,7 @@ from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
 from scipy.optimize import minimize
 
 from ..irregularity import FadedProfile, SampledProfile, roughness_psd
+from .align import noise_std
 from .effects import NONE
 
 #: wavelengths the roughness spans (m), as the effect's realisation
@@ -131,19 +132,6 @@ def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str 
     displacement = np.einsum("fc,fc->f", to_dofs[:, m.dofs.index((body, "vertical")), :], force)
     power = {"displacement": 0, "velocity": 1, "acceleration": 2}[quantity]
     return (1j * w) ** power * displacement
-
-
-def lead_path_m(model) -> tuple[float, float]:
-    """Positions of the leading wheel at the start and the end of a run's pass-by."""
-    pb = model.base_passby
-    x0 = pb.wheel(model.scenario.vehicle.leading_contact.name).x_start_m
-    return float(x0), float(x0 + model.speed_m_s * float(pb.time_s[-1]))
-
-
-def noise_std(x: np.ndarray) -> float:
-    """Robust white-noise level: 1.4826 median |diff x| / sqrt 2."""
-    d = np.diff(np.asarray(x, dtype=float))
-    return float(1.4826 * np.median(np.abs(d)) / math.sqrt(2.0)) or float(np.std(d)) or 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,15 +244,15 @@ def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> Roughnes
     models = [ev.models[i] for i in fit_runs]
     if not any(m.body_sensors for m in models):
         return None
-    lo = min(lead_path_m(m)[0] for m in ev.models) - MARGIN_M
-    hi = max(lead_path_m(m)[1] for m in ev.models) + MARGIN_M
+    lo = min(m.lead_path_m[0] for m in ev.models) - MARGIN_M
+    hi = max(m.lead_path_m[1] for m in ev.models) + MARGIN_M
     step = models[0].scenario.conditions.step_position_m
     lo, hi = max(lo, step - MAX_STRETCH_M / 2), min(hi, step + MAX_STRETCH_M / 2)
     length = hi - lo
     k = np.arange(1, int(length / WAVELENGTH_M[0]) + 1)
     n = k / length
     n = n[(n >= 1.0 / WAVELENGTH_M[1]) & (n <= 1.0 / WAVELENGTH_M[0])]
-    start = max(lead_path_m(m)[0] for m in ev.models)        # every run starts on a smooth rail
+    start = max(m.lead_path_m[0] for m in ev.models)        # every run starts on a smooth rail
     fade = (start + fade_m[0], start + fade_m[1])
     weight = FadedProfile(SampledProfile(np.array([lo, hi]), np.ones(2)), *fade).weight
     gram = np.zeros((2 * n.size, 2 * n.size))
@@ -302,7 +290,7 @@ def _channel_system(model, aligned, body, quantity, name, n, x_origin, weight, s
     transfer[1:] = roughness_transfer(model.scenario, model.base_passby, f[1:], body, quantity)
     transfer *= band_gain(f, aligned.band_hz)
     t = np.arange(nt) / rate
-    x0 = lead_path_m(model)[0]
+    x0 = model.lead_path_m[0]
     x = x0 + model.speed_m_s * t
     x_at_samples = x0 + model.speed_m_s * aligned.time_s
     keep = (x_at_samples >= stretch[0]) & (x_at_samples <= stretch[1])
