@@ -3,7 +3,7 @@
 Same track (the ANCF rail linearised by Exudyn into M, K, D: the rail's
 geometric nonlinearity is negligible at these deflections), same vehicle
 (``urva_exudyn.vehicle.vehicle_matrices``), same Hertz law, same wheel-centre
-path tables and the same pass-by geometry as :func:`urva_exudyn.simulate.simulate`.
+path tables and the same pass-by geometry as :func:`urva_exudyn.passby.simulate`.
 Chung-Hulbert generalized-alpha (alpha_m, alpha_f from the spectral radius),
 fixed step, the linear part's effective stiffness factorised once; the contact
 condensed onto the wheels: with precomputed S^-1 e_i for every rail and wheel
@@ -25,8 +25,8 @@ import scipy.sparse.linalg as spla
 
 from urva_exudyn.wheel import CircularWheel, step_contact_phases, tabulate_centre_path
 from urva_exudyn.contact import hertz_constant_from_linear_stiffness
-from urva_exudyn.receptance import linearise_track
-from urva_exudyn.simulate import plan_passby
+from urva_exudyn.track_receptance import linearise_track
+from urva_exudyn.passby import plan_passby
 from urva_exudyn.track import GRAVITY_M_S2, hermite_shape
 from urva_exudyn.vehicle import static_solution, vehicle_matrices, with_conditions
 

@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline_passby import baseline_passby  # noqa: E402
 
 from urva_exudyn.scenario import load_scenario  # noqa: E402
-from urva_exudyn.simulate import simulate  # noqa: E402
+from urva_exudyn.passby import simulate  # noqa: E402
 
 REFERENCE = ["simulation.settle_distance_m=4.0", "simulation.decay_time_s=0.4"]
 

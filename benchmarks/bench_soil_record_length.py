@@ -1,5 +1,5 @@
 """How long a pass-by record the soil stage needs for a frequency limit f_max (the basis of
-``urva_exudyn.run.check_record_length``, which asks for T f_max >= 10).
+``urva_exudyn.job.check_record_length``, which asks for T f_max >= 10).
 
 One pass-by of the default scenario (leading wheel at the step after 0.3 m) is simulated for
 2.5 s.  Its first T seconds are handed to the soil stage as a record of their own, and the ground
@@ -15,9 +15,9 @@ import dataclasses
 
 import numpy as np
 
-from urva_exudyn.run import ground_motion
+from urva_exudyn.job import ground_motion
 from urva_exudyn.scenario import load_scenario
-from urva_exudyn.simulate import simulate
+from urva_exudyn.passby import simulate
 
 BASE = {"simulation.settle_distance_m": 0.3}
 LONG_S = 2.5   # ten periods of the lowest limit: the reference passes the check itself
@@ -44,7 +44,7 @@ def main() -> None:
 
 def _unchecked_ground_motion(scenario, passby):
     """``ground_motion`` without the record-length check (this benchmark measures what it guards)."""
-    import urva_exudyn.run as run_module
+    import urva_exudyn.job as run_module
     check, run_module.check_record_length = run_module.check_record_length, lambda *args: None
     try:
         return ground_motion(scenario, passby)

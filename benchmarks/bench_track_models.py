@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from urva_exudyn.builtin import builtin_path
-from urva_exudyn.decay_rate import track_decay_rate
-from urva_exudyn.receptance import linearise_track, receptance
+from urva_exudyn.track_decay import track_decay_rate
+from urva_exudyn.track_receptance import linearise_track, receptance
 from urva_exudyn.receptance_periodic import periodic_receptance
 from urva_exudyn.track import Rail, load_track
 

@@ -29,9 +29,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from urva_exudyn.scenario import load_scenario  # noqa: E402
-from urva_exudyn.simulate import simulate  # noqa: E402
+from urva_exudyn.passby import simulate  # noqa: E402
 from urva_exudyn.files import write_csv  # noqa: E402
-from urva_exudyn.run import ground_motion  # noqa: E402
+from urva_exudyn.job import ground_motion  # noqa: E402
 from urva_exudyn.scenario import Receiver  # noqa: E402
 from urva_exudyn.soil import load_soil  # noqa: E402
 from urva_exudyn.soil.dispersion import dispersion_curves  # noqa: E402

@@ -23,8 +23,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from urva_exudyn.builtin import builtin_path  # noqa: E402
-from urva_exudyn.decay_rate import track_decay_rate  # noqa: E402
-from urva_exudyn.receptance import linearise_track, receptance  # noqa: E402
+from urva_exudyn.track_decay import track_decay_rate  # noqa: E402
+from urva_exudyn.track_receptance import linearise_track, receptance  # noqa: E402
 from urva_exudyn.receptance_periodic import periodic_receptance, periodic_static_stiffness_n_per_m  # noqa: E402
 from urva_exudyn.track import Rail, load_track  # noqa: E402
 

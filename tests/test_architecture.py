@@ -11,7 +11,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "urva_exudyn"
 #: the only modules that may import Exudyn: they build and solve the MainSystem, and the viewer replays it
-EXUDYN_MODULES = {"urva_exudyn.track", "urva_exudyn.vehicle_build", "urva_exudyn.contact", "urva_exudyn.simulate",
+EXUDYN_MODULES = {"urva_exudyn.track", "urva_exudyn.vehicle_build", "urva_exudyn.contact", "urva_exudyn.passby",
                   "urva_exudyn.viewer"}
 
 
@@ -125,3 +125,14 @@ def test_no_module_is_made_callable():
     assert callable(urva_exudyn.sweep) and callable(urva_exudyn.diagnose)
     assert urva_exudyn.sweep.__module__ == "urva_exudyn.sweeps.runner"
     assert urva_exudyn.diagnose.__module__ == "urva_exudyn.diagnosis.report"
+
+
+def test_public_names_survive_importing_every_module():
+    """No submodule shares a name with a top-level function: importing ``urva_exudyn.X`` binds the
+    attribute ``X`` of the package to the module, which would hide a function of that name."""
+    code = ("import importlib, inspect, sys, urva_exudyn\n"
+            "for n in sys.argv[1:]:\n    importlib.import_module(n)\n"
+            "bad = [n for n in urva_exudyn.__all__ if inspect.ismodule(getattr(urva_exudyn, n))]\n"
+            "print(bad)\nsys.exit(1 if bad else 0)\n")
+    done = subprocess.run([sys.executable, "-c", code, *module_names()], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr[-2000:]

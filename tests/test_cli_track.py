@@ -65,7 +65,7 @@ def test_bad_track_exits_2_and_writes_nothing(tmp_path, capsys, extra, words):
 
 def test_identify_track_command(tmp_path):
     from urva_exudyn.files import write_csv
-    from urva_exudyn.receptance import default_frequencies_hz, receptance
+    from urva_exudyn.track_receptance import default_frequencies_hz, receptance
     from urva_exudyn.track import load_track
 
     track_path = short_track(tmp_path, count=30)

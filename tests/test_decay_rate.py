@@ -10,7 +10,7 @@ import scipy.signal
 
 from urva_exudyn.builtin import builtin_dir
 from urva_exudyn.cli import main
-from urva_exudyn.decay_rate import band_decay_rate, decay_rate_per_frequency, track_decay_rate
+from urva_exudyn.track_decay import band_decay_rate, decay_rate_per_frequency, track_decay_rate
 from urva_exudyn.errors import InputError
 from urva_exudyn.receptance_periodic import periodic_receptance, periodic_transfer_receptance
 from urva_exudyn.track import Rail, Support, load_track

@@ -147,7 +147,7 @@ def test_none_wins_when_no_effect_shrinks_the_heldout_gap_by_the_threshold():
 
 def test_other_wheels_superposition_equals_propagating_the_superposed_sleeper_forces(short_scenario):
     """The linearity that other_wheels rests on, checked against the soil stage itself."""
-    from urva_exudyn.simulate import simulate
+    from urva_exudyn.passby import simulate
     from urva_exudyn.soil import propagate
     from urva_exudyn.diagnosis.effects import _delayed
     sc = short_scenario(simulation__duration_s=0.12, simulation__time_step_s=1e-4)

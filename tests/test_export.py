@@ -16,7 +16,7 @@ import pytest
 
 from urva_exudyn.export import rail_polyline, write_rail_vtk, write_surface_vtk
 from urva_exudyn.viewer import render_frame, replay_model
-from urva_exudyn.simulate import build_passby, simulate
+from urva_exudyn.passby import build_passby, simulate
 from urva_exudyn.soil.propagate import SurfaceMap
 from urva_exudyn.track import hermite_shape
 

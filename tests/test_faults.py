@@ -17,12 +17,12 @@ import re
 import numpy as np
 import pytest
 
-import urva_exudyn.simulate as simulate_module
+import urva_exudyn.passby as simulate_module
 from urva_exudyn.cli import main
 from urva_exudyn.errors import SolverError
 from urva_exudyn.metrics import indicators
 from urva_exudyn.files import write_json
-from urva_exudyn.run import check_record_length
+from urva_exudyn.job import check_record_length
 from urva_exudyn.scenario import load_scenario
 
 from conftest import SHORT_RECORD, set_arguments

@@ -9,7 +9,7 @@ import pytest
 from urva_exudyn.errors import InputError
 from urva_exudyn.files import write_csv
 from urva_exudyn.identify import identify_track, read_receptance_csv
-from urva_exudyn.receptance import default_frequencies_hz, receptance
+from urva_exudyn.track_receptance import default_frequencies_hz, receptance
 from urva_exudyn.track import load_track
 from urva_exudyn.builtin import builtin_dir
 

@@ -9,11 +9,11 @@ import pytest
 from urva_exudyn.errors import InputError
 from urva_exudyn.rail_profile import SampledProfile
 from urva_exudyn.wheel import FlattedWheel
-from urva_exudyn.receptance import receptance_matrix
+from urva_exudyn.track_receptance import receptance_matrix
 from urva_exudyn.scenario import load_scenario
 
 from conftest import SHORT_RECORD
-from urva_exudyn.simulate import simulate
+from urva_exudyn.passby import simulate
 from urva_exudyn.vehicle import contact_receptance
 from urva_exudyn.builtin import builtin_dir
 

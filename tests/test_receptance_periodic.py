@@ -11,7 +11,7 @@ import pytest
 from urva_exudyn.builtin import builtin_dir
 from urva_exudyn.cli import main
 from urva_exudyn.errors import InputError
-from urva_exudyn.receptance import linearise_track, receptance
+from urva_exudyn.track_receptance import linearise_track, receptance
 from urva_exudyn.receptance_periodic import (periodic_receptance, periodic_static_stiffness_n_per_m,
                                              periodic_transfer_receptance, support_dynamic_stiffness)
 from urva_exudyn.track import Rail, load_track

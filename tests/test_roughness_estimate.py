@@ -24,7 +24,7 @@ from urva_exudyn.diagnosis.roughness import (
 from urva_exudyn.rail_profile import SampledProfile
 from urva_exudyn.measurement import read_measurement
 from urva_exudyn.scenario import load_scenario
-from urva_exudyn.simulate import simulate
+from urva_exudyn.passby import simulate
 
 
 @pytest.mark.parametrize("speed, tyre, wavelength", [(8.33, 1.45e8, 0.05), (5.56, 1.3e7, 0.05)])

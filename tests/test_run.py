@@ -134,7 +134,7 @@ def test_receiver_on_the_track_is_refused(tmp_path, capsys):
 
 
 def test_sweep_of_real_runs_resumes_without_recomputing(tmp_path):
-    """Two short real cases (urva_exudyn.run:run_case) on the local pool; a second start computes nothing."""
+    """Two short real cases (urva_exudyn.job:run_case) on the local pool; a second start computes nothing."""
 
     from urva_exudyn import sweep
     models = builtin_dir()

@@ -9,7 +9,7 @@ import scipy.linalg
 
 from urva_exudyn.builtin import builtin_dir
 from urva_exudyn.rail_theory import dispersion_frequencies_hz, green_function, pinned_pinned_frequency_hz
-from urva_exudyn.receptance import receptance
+from urva_exudyn.track_receptance import receptance
 from urva_exudyn.track import Rail, Support, linearised_matrices, load_track
 
 MODELS = builtin_dir()
@@ -127,7 +127,7 @@ def test_contact_follows_the_timoshenko_rail_under_the_wheel(short_scenario):
     """After the static solve, the rail deflection the Hertz contact uses is Exudyn's own displacement field of
     the 3-node element at the wheel (not a Hermite interpolation), and the wheel loads carry the weight."""
     import exudyn as exu
-    from urva_exudyn.simulate import build_passby, solve_static
+    from urva_exudyn.passby import build_passby, solve_static
 
     scenario = short_scenario(extra={"track.rail.theory": "timoshenko", "track.rail.shear_modulus_pa": 8.1e10,
                                      "track.rail.shear_coefficient": 0.4, "track.supports.elements_per_bay": 4,

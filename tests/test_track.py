@@ -9,9 +9,9 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from urva_exudyn.errors import InputError
-from urva_exudyn.receptance import (default_frequencies_hz, linearise_track, receptance,
+from urva_exudyn.track_receptance import (default_frequencies_hz, linearise_track, receptance,
                                     static_stiffness_n_per_m)
-from urva_exudyn.simulate import dynamic_settings
+from urva_exudyn.passby import dynamic_settings
 from urva_exudyn.track import Rail, build_track, hermite_shape, load_track, new_system
 from urva_exudyn.builtin import builtin_dir
 
@@ -269,7 +269,7 @@ def test_loss_factors_are_complex_stiffness_in_the_receptance(haeren):
 def test_time_domain_loss_factors_are_the_stated_equivalent_dampers(short_scenario):
     """A pass-by with loss factors uses c = eta k / (2 pi f) at simulation.loss_factor_frequency_hz: with eta chosen
     so that these are the Haeren dampers, it is the Haeren pass-by, and the summary says how it was damped."""
-    from urva_exudyn.run import run
+    from urva_exudyn.job import run
     f = 80.0
     eta = {"pad": 3e4 * 2 * np.pi * f / 9e7, "ballast": 4e4 * 2 * np.pi * f / 2.55e7}
     viscous = run(short_scenario())

@@ -3,11 +3,11 @@
 The public API mirrors the ``urva`` command line:
 
 * :func:`load_scenario` - a scenario TOML (the built-in default when no path) with overrides;
-* :func:`simulate` - the pass-by in Exudyn -> :class:`~urva_exudyn.simulate.PassBy`;
+* :func:`simulate` - the pass-by in Exudyn -> :class:`~urva_exudyn.passby.PassBy`;
 * :func:`propagate` - sleeper forces -> ground motion (pure numpy);
-* :func:`run` - the whole job (pass-by, soil, indicators) -> :class:`~urva_exudyn.run.RunResult`;
+* :func:`run` - the whole job (pass-by, soil, indicators) -> :class:`~urva_exudyn.job.RunResult`;
 * :func:`receptance` and :func:`identify_track` - track receptance (eq. 1) and identification;
-* :func:`periodic_receptance` and :func:`decay_rate` (:func:`urva_exudyn.decay_rate.track_decay_rate`) - the
+* :func:`periodic_receptance` and :func:`decay_rate` (:func:`urva_exudyn.track_decay.track_decay_rate`) - the
   infinite periodic track's receptance and the track decay rate of EN 15461;
 * :func:`indicators` - standard vibration indicators of a ground channel;
 * :func:`sweep` (:func:`urva_exudyn.sweeps.run_sweep`) - parametric studies on a local process pool or a Dask cluster, resumable;
@@ -25,13 +25,13 @@ __version__ = "0.1.0"
 #: public name -> (module, attribute)
 _LAZY = {
     "load_scenario": (".scenario", "load_scenario"),
-    "simulate": (".simulate", "simulate"),
+    "simulate": (".passby", "simulate"),
     "propagate": (".soil", "propagate"),
-    "run": (".run", "run"),
-    "receptance": (".receptance", "receptance"),
+    "run": (".job", "run"),
+    "receptance": (".track_receptance", "receptance"),
     "identify_track": (".identify", "identify_track"),
     "periodic_receptance": (".receptance_periodic", "periodic_receptance"),
-    "decay_rate": (".decay_rate", "track_decay_rate"),
+    "decay_rate": (".track_decay", "track_decay_rate"),
     "indicators": (".metrics", "indicators"),
     "read_measurement": (".measurement", "read_measurement"),
     "sweep": (".sweeps", "run_sweep"),

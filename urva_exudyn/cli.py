@@ -65,7 +65,7 @@ def _add_run(commands, common) -> None:
 
 def _run_run(args) -> None:
     from .files import atomic_output_dir
-    from .run import run, text_summary, wave_field_map, write_run, write_vtk, write_wave_field
+    from .job import run, text_summary, wave_field_map, write_run, write_vtk, write_wave_field
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.overrides)
@@ -120,14 +120,14 @@ def _frequency_range(fmin: float, fmax: float, points: int | None = None):
         raise InputError("need 0 < --fmin < --fmax", field="--fmin/--fmax", value=(fmin, fmax))
     if points is not None and points < 2:
         raise InputError("must be at least 2", field="--points", value=points)
-    from .receptance import default_frequencies_hz
+    from .track_receptance import default_frequencies_hz
     return default_frequencies_hz(fmin, fmax, points=points)
 
 
 def _run_receptance(args) -> None:
     from .errors import InputError
     from .files import atomic_output_dir, write_csv, write_json
-    from .receptance import (linearise_track, plot_receptance, receptance, static_stiffness_n_per_m,
+    from .track_receptance import (linearise_track, plot_receptance, receptance, static_stiffness_n_per_m,
                              track_for_receptance)
     from .scenario import load_track_or_scenario
 
@@ -221,7 +221,7 @@ def _add_identify_track(commands, common) -> None:
 def _run_identify_track(args) -> None:
     from .files import atomic_output_dir, atomic_write_text, write_json
     from .identify import identify_track, read_receptance_csv
-    from .receptance import plot_receptance, track_for_receptance
+    from .track_receptance import plot_receptance, track_for_receptance
     from .scenario import load_track_or_scenario
 
     measured = read_receptance_csv(args.measured)

@@ -94,7 +94,7 @@ class ContactWheel:
 class MovingContact:
     """The Python side of the Hertz contact of several wheels on one rail (either rail theory).
 
-    Built by :mod:`urva_exudyn.simulate`; ``pre_newton`` and ``jacobian`` are
+    Built by :mod:`urva_exudyn.passby`; ``pre_newton`` and ``jacobian`` are
     registered with Exudyn, ``record`` is called after each step.  ``rail`` is
     the track model (:class:`urva_exudyn.track.TrackModel`, after
     ``read_indices``): its :meth:`vertical_interpolation` gives, at a wheel's

@@ -65,7 +65,7 @@ def rail_polyline(rail, points_per_element: int = RAIL_POINTS_PER_ELEMENT) -> tu
 
     Parameters
     ----------
-    rail : urva_exudyn.simulate.RailHistory
+    rail : urva_exudyn.passby.RailHistory
         Node positions ``node_x_m`` (m), deflections ``deflection_m`` (m, up
         positive) and slopes ``slope`` (dimensionless, dy/dx) per frame.
     points_per_element : int
@@ -102,9 +102,9 @@ def write_rail_vtk(passby, folder: str | Path, *, scale: float = 100.0,
 
     Parameters
     ----------
-    passby : urva_exudyn.simulate.PassBy
+    passby : urva_exudyn.passby.PassBy
         With its rail history (``passby.rail``, a
-        :class:`urva_exudyn.simulate.RailHistory`).
+        :class:`urva_exudyn.passby.RailHistory`).
     folder : str or pathlib.Path
         Folder written into (created); the frames go to ``rail_deflection/``.
     scale : float
@@ -163,7 +163,7 @@ def write_surface_vtk(surface, folder: str | Path) -> Path:
     ----------
     surface : urva_exudyn.soil.SurfaceMap
         From :func:`urva_exudyn.soil.surface_map` (e.g.
-        :func:`urva_exudyn.run.wave_field_map`): grid ``x_m``, ``y_m`` (m),
+        :func:`urva_exudyn.job.wave_field_map`): grid ``x_m``, ``y_m`` (m),
         frame times ``time_s`` (s), ``displacement_m`` (m) and
         ``velocity_m_s`` (m/s), each (n_frames, n_y, n_x).
     folder : str or pathlib.Path

@@ -3,7 +3,7 @@
 The railpad and ballast stiffness and damping (k_p, d_p, k_b, d_b; and
 optionally the sleeper mass m) are fitted by bounded least squares
 (``scipy.optimize.least_squares``, trust-region reflective) so that the
-model's direct receptance (eq. 1, :mod:`urva_exudyn.receptance`) matches the
+model's direct receptance (eq. 1, :mod:`urva_exudyn.track_receptance`) matches the
 measured one:
 
 * residuals: ln|H_model| - ln|H_measured| at every used frequency (a relative
@@ -32,12 +32,12 @@ import scipy.optimize
 
 from .csvfile import read_csv
 from .errors import InputError
-from .receptance import Receptance, linearise_track, receptance
+from .track_receptance import Receptance, linearise_track, receptance
 from .track import Track
 
 __all__ = ["RECEPTANCE_COLUMNS", "read_receptance_csv", "TrackIdentification", "identify_track"]
 
-#: fitted quantity (the scale keyword of :func:`~urva_exudyn.receptance.receptance`) -> (Support field, JSON key)
+#: fitted quantity (the scale keyword of :func:`~urva_exudyn.track_receptance.receptance`) -> (Support field, JSON key)
 _PARAMETERS = {
     "k_pad": ("k_pad_n_per_m", "k_pad_n_per_m"),
     "c_pad": ("c_pad_n_s_per_m", "c_pad_n_s_per_m"),

@@ -24,14 +24,14 @@ def receptance_figure(curves, *, title: str, measured=None):
 
     Parameters
     ----------
-    curves : list of urva_exudyn.receptance.Receptance
+    curves : list of urva_exudyn.track_receptance.Receptance
         Computed receptances x/F (eq. 1): ``frequency_hz`` (Hz),
         ``magnitude_m_per_n`` (m/N), ``phase_rad`` (rad); each labelled by its
         ``label`` when it has one, else by its position (above the sleeper,
         mid-span, or x in m).
     title : str
         Title of the magnitude plot.
-    measured : urva_exudyn.receptance.Receptance, optional
+    measured : urva_exudyn.track_receptance.Receptance, optional
         A measured receptance drawn as grey dots (its phase only where finite).
 
     Returns
@@ -107,7 +107,7 @@ def motor_acceleration_figure(passby, body: str, wheel: str | None = None):
 
     Parameters
     ----------
-    passby : urva_exudyn.simulate.PassBy
+    passby : urva_exudyn.passby.PassBy
         The simulated pass-by.
     body : str
         The body whose vertical acceleration (m/s^2) is shown (``Vehicle.motor_body``).
@@ -149,7 +149,7 @@ def ground_velocity_figure(result):
 
     Parameters
     ----------
-    result : urva_exudyn.run.RunResult
+    result : urva_exudyn.job.RunResult
         A run: its ``ground`` motion and ``receiver_names``.
 
     Returns
@@ -175,7 +175,7 @@ def contact_force_figure(passby):
 
     Parameters
     ----------
-    passby : urva_exudyn.simulate.PassBy
+    passby : urva_exudyn.passby.PassBy
         The simulated pass-by.
 
     Returns
@@ -204,7 +204,7 @@ def sleeper_force_figure(passby):
 
     Parameters
     ----------
-    passby : urva_exudyn.simulate.PassBy
+    passby : urva_exudyn.passby.PassBy
         The simulated pass-by (``sleeper_force_n``, positive downward).
 
     Returns
@@ -238,7 +238,7 @@ def third_octave_figure(result):
 
     Parameters
     ----------
-    result : urva_exudyn.run.RunResult
+    result : urva_exudyn.job.RunResult
         A run: its pass-by, ground motion and scenario (for the vehicle).
 
     Returns
@@ -283,7 +283,7 @@ def save_run_figures(result, out_dir) -> list[str]:
 
     Parameters
     ----------
-    result : urva_exudyn.run.RunResult
+    result : urva_exudyn.job.RunResult
         The run.
     out_dir : str or pathlib.Path
         Existing folder written into (``urva run`` passes its staging folder).
@@ -320,7 +320,7 @@ def model_figure(result):
 
     Parameters
     ----------
-    result : urva_exudyn.run.RunResult
+    result : urva_exudyn.job.RunResult
         A run: its pass-by (track, wheels, step) and scenario (vehicle, wheel radius).
 
     Returns

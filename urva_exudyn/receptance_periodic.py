@@ -268,7 +268,7 @@ def periodic_receptance(track: Track, frequency_hz, position="sleeper"):
 
     Returns
     -------
-    urva_exudyn.receptance.Receptance
+    urva_exudyn.track_receptance.Receptance
         With ``position_m`` the distance of the force from the support before it
         (:func:`periodic_transfer_receptance` also returns the ring residual).
 
@@ -280,7 +280,7 @@ def periodic_receptance(track: Track, frequency_hz, position="sleeper"):
         Waves that do not decay within ``RING_BAYS_MAX`` bays (no damping), or
         non-finite values.
     """
-    from .receptance import Receptance
+    from .track_receptance import Receptance
     _, spacing = periodic_support(track)
     x0, label = _source_offset(position, spacing)
     values, _ = _solve(track, frequency_hz, x0, [x0])

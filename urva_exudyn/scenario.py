@@ -108,7 +108,7 @@ class Scenario:
     vehicle: object               # urva_exudyn.vehicle.Vehicle
     soil: object                  # urva_exudyn.soil.Soil or urva_exudyn.soil.LayeredSoil
     conditions: Conditions
-    simulation: object            # urva_exudyn.simulate.PassBySettings
+    simulation: object            # urva_exudyn.passby.PassBySettings
     irregularities: tuple         # extra rail-head profiles ([[irregularity]]), besides the step
     receivers: tuple[Receiver, ...]
     receptance_sleepers: int | None
@@ -213,7 +213,7 @@ def _parse(tree: dict, texts: dict, path: Path, context: ReadContext) -> _Parsed
         return root.table(name, required=True)
 
     from .irregularity import profile_from_table
-    from .simulate import passby_settings_from_table
+    from .passby import passby_settings_from_table
     from .soil import soil_from_table
     from .vehicle import vehicle_from_table
 
@@ -332,5 +332,5 @@ def load_track_or_scenario(path: str | Path | None) -> tuple[Track, int | None]:
         raise InputError("is neither a track file ([rail], [supports]) nor a scenario (track = ...)",
                          source=str(path))
     from .track import load_track
-    from .receptance import RECEPTANCE_SLEEPERS
+    from .track_receptance import RECEPTANCE_SLEEPERS
     return load_track(path), RECEPTANCE_SLEEPERS

@@ -8,7 +8,7 @@ def register(commands, common) -> None:
     """Add ``urva decay-rate [MODEL.toml] --out DIR`` to the sub-parsers.
 
     The command writes ``tdr.csv`` (``band_hz``, ``tdr_db_per_m``), ``tdr.png``
-    and ``summary.json`` (:func:`urva_exudyn.decay_rate.track_decay_rate`).
+    and ``summary.json`` (:func:`urva_exudyn.track_decay.track_decay_rate`).
 
     Parameters
     ----------
@@ -40,7 +40,7 @@ def register(commands, common) -> None:
 
 
 def _run_decay_rate(args) -> None:
-    from .decay_rate import plot_decay_rate, track_decay_rate
+    from .track_decay import plot_decay_rate, track_decay_rate
     from .files import atomic_output_dir, write_csv, write_json
     from .scenario import load_track_or_scenario
 

@@ -38,7 +38,7 @@ def replay_model(scenario, solution_path: str | Path, *, scale: float | None = N
 
     Returns
     -------
-    (urva_exudyn.simulate.PassByModel, dict)
+    (urva_exudyn.passby.PassByModel, dict)
         The rebuilt model (not solved) and the scaled solution
         (``exudyn.utilities.LoadSolutionFile`` layout; times in s,
         coordinates in m and rad, x ``scale``).
@@ -52,7 +52,7 @@ def replay_model(scenario, solution_path: str | Path, *, scale: float | None = N
     """
     from exudyn.utilities import LoadSolutionFile
     from .errors import InputError
-    from .simulate import build_passby
+    from .passby import build_passby
     from .vehicle_build import prepare_replay
 
     path = Path(solution_path)
@@ -117,7 +117,7 @@ def render_frame(model, solution: dict, image_path: str | Path, *, time_s: float
 
     Parameters
     ----------
-    model : urva_exudyn.simulate.PassByModel
+    model : urva_exudyn.passby.PassByModel
         The rebuilt model, from :func:`replay_model`.
     solution : dict
         The scaled solution, from :func:`replay_model`.

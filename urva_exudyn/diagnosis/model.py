@@ -28,8 +28,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..measurement import scenario_for_run
-from ..run import ground_motion
-from ..simulate import simulate
+from ..job import ground_motion
+from ..passby import simulate
 
 
 
@@ -133,7 +133,7 @@ class RunModel:
         return float(x0), float(x0 + self.speed_m_s * float(pb.time_s[-1]))
 
     def propagate(self, passby, soil=None, subdivisions=None):
-        """Ground motion at the run's ground sensors: :func:`urva_exudyn.run.ground_motion`, the soil
+        """Ground motion at the run's ground sensors: :func:`urva_exudyn.job.ground_motion`, the soil
         stage of ``urva run`` with the scenario's ``[soil_model]`` (``soil`` replaces its soil,
         ``subdivisions`` the advised sleeper mesh)."""
         return ground_motion(self.scenario, passby, soil=soil, subdivisions=subdivisions)

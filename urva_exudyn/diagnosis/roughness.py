@@ -19,7 +19,7 @@ are (the receptance form of eq. 1, Thompson's moving-roughness model)
     P = (A_track + A_vehicle + A_hertz)^-1 z,   z_j = r e^{-i w tau_j},
 
 ``A_track`` the track receptance matrix between the contact points
-(:func:`~urva_exudyn.receptance.receptance_matrix`, averaged over a sleeper
+(:func:`~urva_exudyn.track_receptance.receptance_matrix`, averaged over a sleeper
 bay), ``A_vehicle`` the free vehicle's
 (:func:`~urva_exudyn.vehicle.vehicle_matrices`), ``A_hertz`` the Hertz
 springs linearised at the static loads, ``1 / (1.5 C_H^(2/3) Q^(1/3))``.  The
@@ -98,7 +98,7 @@ def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str 
     constants; the vehicle is taken under ``scenario.conditions`` (tyre
     stiffness).  Returns complex values, shape of ``frequency_hz`` (all > 0).
     """
-    from ..receptance import receptance_matrix
+    from ..track_receptance import receptance_matrix
     from ..vehicle import dof_receptance, vehicle_matrices, with_conditions
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     c = scenario.conditions

@@ -14,7 +14,7 @@ The sweep file (``SWEEP.toml``)
     [sweep]                          # all optional
     name = "speed_and_wheel"         # default: the file name without .toml
     output = "results"               # folder, relative to this file; default: "<file stem>_results"
-    function = "urva_exudyn.run:run_case"   # the case function, "module:function" (this default)
+    function = "urva_exudyn.job:run_case"   # the case function, "module:function" (this default)
 
     [grid]                           # Cartesian product of the lists (last key varies fastest)
     conditions.speed_m_s = [4.17, 5.56, 8.33]

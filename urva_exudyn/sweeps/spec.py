@@ -18,7 +18,7 @@ __all__ = ["DEFAULT_FUNCTION", "RESERVED_COLUMNS", "Case", "SweepSpec", "canonic
            "scenario_hash", "resolve_function", "load_sweep"]
 
 #: the case function of a sweep file without ``[sweep] function``
-DEFAULT_FUNCTION = "urva_exudyn.run:run_case"
+DEFAULT_FUNCTION = "urva_exudyn.job:run_case"
 #: table columns that a parameter or a result may not be called
 RESERVED_COLUMNS = ("case_id", "status")
 

@@ -3,7 +3,7 @@
 ``urva run`` calls :func:`run` and :func:`write_run`; a sweep calls
 :func:`run_case`.  Stages and their wall times (``stage_times_s``):
 
-1. ``passby``: :func:`urva_exudyn.simulate.simulate` (Exudyn, generalized-alpha);
+1. ``passby``: :func:`urva_exudyn.passby.simulate` (Exudyn, generalized-alpha);
 2. ``soil``: :func:`urva_exudyn.soil.propagate` of the force each sleeper puts
    into the ground (the whole ballast force onto the whole sleeper, as the paper reads)
    to the scenario's receivers;
@@ -91,7 +91,7 @@ class RunResult:
 def run(scenario, *, solution_file: str | Path | None = None, progress: bool = False) -> RunResult:
     """Pass-by, soil and indicators of ``scenario`` (no files; see :func:`write_run`)."""
     from .metrics import indicators
-    from .simulate import simulate
+    from .passby import simulate
 
     times = {}
     started = time.perf_counter()

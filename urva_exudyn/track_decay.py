@@ -17,7 +17,7 @@ Two track models give the transfer receptances (both rail theories, both
 damping kinds): ``"exudyn"``, the finite Exudyn track laid long enough
 (the force ``ABSORBING_ENDS_M`` + 3 m from one rail end, the farthest
 position as far from the other) with absorbing rail ends
-(:func:`urva_exudyn.receptance.linearise_track`), and ``"periodic"``, the
+(:func:`urva_exudyn.track_receptance.linearise_track`), and ``"periodic"``, the
 infinite periodically supported rail (:mod:`urva_exudyn.receptance_periodic`).
 
 When the response at the farthest position is still within 20 dB of that at
@@ -240,7 +240,7 @@ def track_decay_rate(track: Track, *, method: str = "exudyn", f_min_hz: float = 
 def _exudyn_transfer(track: Track, spacing: float, offset: float, distances: np.ndarray, frequency_hz,
                      elements_per_bay: int | None) -> np.ndarray:
     """Transfer receptances of a finite Exudyn track laid for the positions, with absorbing ends."""
-    from .receptance import linearise_track, transfer_receptance
+    from .track_receptance import linearise_track, transfer_receptance
     before = int(np.ceil((ABSORBING_ENDS_M + _MARGIN_M) / spacing))
     after = int(np.ceil((distances[-1] + _MARGIN_M + ABSORBING_ENDS_M) / spacing)) + 1
     laid = track.with_sleeper_count(before + after)
