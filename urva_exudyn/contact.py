@@ -18,14 +18,16 @@ reference state.  The Hertz law gives
 which pushes the wheel up and, through the same shape functions N(x), the
 rail down.  Contact is lost when d_w < 0 and found again when it is positive.
 
-Exudyn route: a Python ``PreNewtonResidualUserFunction``
-computes the forces before every residual evaluation and writes them into
-``LoadCoordinate`` loads (one on the wheel, one on each rail coordinate the
-wheel can pass over, keyed by its global coordinate index); a
-``SystemJacobianUserFunction`` adds the contact
-stiffness k = 1.5 C_H d^0.5 g g^T (g = dd/dq).  Per call the work is a few
-scalar operations: element, shape functions and geometry are computed once per
-time step, nothing is allocated.
+Exudyn route: a Python ``PreNewtonResidualUserFunction`` computes the forces
+before every residual evaluation and writes each wheel's into one
+``ObjectGenericODE2`` (no mass, stiffness or damping; its ``forceVector``
+spans the nodes of the rail element under the wheel and the wheel's node, one
+object per wheel and element, :func:`add_contact_elements`): one
+``SetObjectParameter`` call per wheel and evaluation.  A
+``SystemJacobianUserFunction`` adds the contact stiffness
+k = 1.5 C_H d^0.5 g g^T (g = dd/dq).  Element, shape functions and geometry
+are computed once per time step (the first evaluation at a new time); per
+evaluation the work is a few scalar operations and nothing is allocated.
 """
 from __future__ import annotations
 
@@ -36,6 +38,9 @@ from operator import mul
 import numpy as np
 
 from .errors import InputError
+
+__all__ = ["LINEARISED_HERTZ_STIFFNESS_N_PER_M", "hertz_constant_from_linear_stiffness", "hertz_constant_from_radii",
+           "hertz_force", "ContactElement", "add_contact_elements", "ContactWheel", "MovingContact"]
 
 #: the paper's linearised Hertz stiffness at the static wheel load (appendix, k_Hz)
 LINEARISED_HERTZ_STIFFNESS_N_PER_M = 1e9
@@ -79,31 +84,124 @@ def hertz_force(penetration_m, hertz_constant: float):
     return hertz_constant * d * np.sqrt(d)
 
 
+@dataclass(frozen=True)
+class ContactElement:
+    """The Exudyn force object of one wheel over one rail element.
+
+    An ``ObjectGenericODE2`` without mass, stiffness or damping over the
+    element's rail nodes and the wheel's node: its constant ``forceVector``
+    carries the contact force of the wheel on the rail coordinates (-F N) and
+    on the wheel (+F), written in one call per residual evaluation.
+
+    Attributes
+    ----------
+    object : int
+        Exudyn object number.
+    size : int
+        Length of the force vector (the coordinates of its nodes).
+    rail_positions : tuple of int
+        Positions in the force vector of the rail coordinates, in the order of
+        :meth:`urva_exudyn.track.RailInterpolation.entries`.
+    wheel_position : int
+        Position of the wheel's vertical coordinate in the force vector.
+    """
+
+    object: int
+    size: int
+    rail_positions: tuple[int, ...]
+    wheel_position: int
+
+
+def add_contact_elements(mbs, rail, wheel_node: int, wheel_vertical_coordinate: int, x_from_m: float,
+                         x_to_m: float) -> dict[int, ContactElement]:
+    """One force object (:class:`ContactElement`) per rail element that a wheel meets between two x.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system (before ``Assemble``).
+    rail : urva_exudyn.track.TrackModel
+        The rail built into ``mbs``.
+    wheel_node : int
+        Exudyn node of the wheel.
+    wheel_vertical_coordinate : int
+        Node-local index of the wheel's vertical displacement.
+    x_from_m, x_to_m : float
+        The range of the wheel centre, in m.
+
+    Returns
+    -------
+    dict of int to ContactElement
+        Rail element index -> its force object for this wheel.
+    """
+    from exudyn.itemInterface import ObjectGenericODE2, VObjectGenericODE2
+
+    interpolation = rail.interpolation
+    wheel_size = len(mbs.GetNode(wheel_node)["referenceCoordinates"])
+    first = interpolation.element_of(x_from_m)
+    last = interpolation.element_of(x_to_m)
+    out = {}
+    for element in range(first, last + 1):
+        nodes, rail_positions = rail.element_coordinates(element)
+        size = sum(len(mbs.GetNode(n)["referenceCoordinates"]) for n in nodes)
+        obj = mbs.AddObject(ObjectGenericODE2(nodeNumbers=[*nodes, wheel_node], forceVector=[0.0] * (size + wheel_size),
+                                              visualization=VObjectGenericODE2(show=False)))
+        out[element] = ContactElement(obj, size + wheel_size, rail_positions, size + wheel_vertical_coordinate)
+    return out
+
+
 @dataclass
 class ContactWheel:
-    """One contact wheel as the user functions see it (plain Python numbers and lists)."""
+    """One contact wheel as the user functions see it (plain Python numbers and lists).
+
+    Attributes
+    ----------
+    name : str
+        Name of the contact body.
+    vertical_index : int
+        Global ODE2 index of the wheel's vertical displacement.
+    x_start_m : float
+        Wheel-centre position at t = 0, in m.
+    hertz_constant : float
+        C_H, in N/m^1.5.
+    centre_path : urva_exudyn.wheel.CentrePathTable
+        z_c(x), in m, with a fast scalar ``value``.
+    elements : dict of int to ContactElement
+        Rail element -> the wheel's force object over it (:func:`add_contact_elements`).
+    """
 
     name: str
-    vertical_index: int            # global ODE2 index of the wheel's vertical displacement
-    x_start_m: float               # wheel position at t = 0
+    vertical_index: int
+    x_start_m: float
     hertz_constant: float
-    centre_path: object            # CentrePathTable (z_c(x) with a fast scalar .value())
-    load: int                      # LoadCoordinate on the wheel
+    centre_path: object
+    elements: dict
 
 
 class MovingContact:
     """The Python side of the Hertz contact of several wheels on one rail (either rail theory).
 
     Built by :mod:`urva_exudyn.passby`; ``pre_newton`` and ``jacobian`` are
-    registered with Exudyn, ``record`` is called after each step.  ``rail`` is
-    the track model (:class:`urva_exudyn.track.TrackModel`, after
-    ``read_indices``): its :meth:`vertical_interpolation` gives, at a wheel's
-    x, the element, the rail coordinates and their weights; ``rail_loads``
-    maps a global coordinate index to its ``LoadCoordinate``.
+    registered with Exudyn (``SetPreNewtonResidualUserFunction`` and
+    ``SetSystemJacobianUserFunction``).  Per time step (the first call at a new
+    time) each wheel's element, shape weights and centre-path height are found
+    and the force template of its element's object is filled; per residual
+    evaluation the work is, per wheel, a dot product of four numbers, the Hertz
+    law and one ``SetObjectParameter`` call that writes the whole force vector.
+
+    Parameters
+    ----------
+    wheels : list of ContactWheel
+        The contact wheels.
+    speed_m_s : float
+        Vehicle speed, in m/s.
+    rail : urva_exudyn.track.TrackModel
+        The rail, after ``read_indices``.
+    system_size : int
+        Number of ODE2 coordinates of the system.
     """
 
-    def __init__(self, wheels: list[ContactWheel], speed_m_s: float, rail, rail_loads: dict[int, int],
-                 system_size: int):
+    def __init__(self, wheels: list[ContactWheel], speed_m_s: float, rail, system_size: int):
         self.wheels = wheels
         self.speed = float(speed_m_s)
         self.rail = rail
@@ -111,97 +209,115 @@ class MovingContact:
         element_x = self._interpolation.element_x_m
         self._rail_from, self._rail_to = element_x[0], element_x[-1]
         self._element_x = element_x
-        self.loads = dict(rail_loads)
         self.size = int(system_size)
         n = len(wheels)
         # per-wheel state, refreshed once per time step
         self._t = None
         self._element = [-1] * n
+        self._object = [None] * n          # ContactElement in use
         self._shape = [()] * n
         self._dofs = [()] * n
-        self._loads = [()] * n
         self._z = [0.0] * n
-        self._x = [0.0] * n
+        self._template = [np.zeros(0)] * n  # force vector per newton of contact force
+        self._buffer = [np.zeros(0)] * n
         # last evaluated values (the converged ones once a step ends)
         self.force = [0.0] * n
         self.penetration = [0.0] * n
         self.rail_deflection = [0.0] * n
-        self._active_loads: set[int] = set()
-        self._plan: list = []
-        self._overlap = False
         self.calls = 0
+        self.jacobian_calls = 0
         self.static = False   # True during the static solve: wheels held at their t = 0 positions
 
     # -- geometry, once per time step --------------------------------------
-    def _update_positions(self, t: float, mbs=None) -> None:
-        """Element, shape functions, geometry and load plan of every wheel at time t.
+    def _update_positions(self, t: float, mbs) -> None:
+        """Element, shape functions and geometry of every wheel at time t.
 
-        When a wheel moves to another element, the loads of the element it left
-        are set to zero (through ``mbs``, when given).
+        When a wheel moves to another element, the force vector of the element
+        it left is set to zero.
         """
         self._t = t
         element_x = self._element_x
-        plan = []
         for k, wheel in enumerate(self.wheels):
             x = wheel.x_start_m + self.speed * t
-            if not self._rail_from <= x <= self._rail_to:
-                raise InputError(f"wheel {wheel.name!r} left the rail (x = {x:.3f} m; rail "
-                                 f"{self._rail_from:.3f} to {self._rail_to:.3f} m): lengthen the track or "
-                                 "shorten the simulated time", field="simulation")
             e = self._element[k]
             if e < 0 or not element_x[e] <= x <= element_x[e + 1]:
-                e, self._dofs[k], shape = self.rail.vertical_interpolation(x)
-                self._element[k] = e
-                self._loads[k] = tuple(self.loads.get(i) for i in self._dofs[k])
-                if None in self._loads[k]:
-                    raise InputError(f"wheel {wheel.name!r} at x = {x:.3f} m is outside the rail stretch prepared "
-                                     "for contact loads", field="simulation")
-            else:
-                shape = self._interpolation.weights(e, x)
+                e = self._enter_element(k, wheel, x, mbs)
+            shape = self._interpolation.weights(e, x)
             self._shape[k] = shape
             self._z[k] = wheel.centre_path.value(x)
-            self._x[k] = x
-            plan.append((k, wheel.load, wheel.vertical_index, wheel.hertz_constant, self._z[k],
-                         self._dofs[k], shape, self._loads[k]))
-        active = {load for entry in plan for load in entry[-1]}
-        self._overlap = len(active) < sum(len(entry[-1]) for entry in plan)   # two wheels on one element
-        if mbs is not None:
-            for load in self._active_loads - active:
-                mbs.SetLoadParameter(load, "load", 0.0)
-        self._active_loads = active
-        self._plan = plan
+            template = self._template[k]
+            for position, share in zip(self._object[k].rail_positions, shape):
+                template[position] = -share
+
+    def _enter_element(self, k: int, wheel: ContactWheel, x: float, mbs) -> int:
+        """Move wheel k onto the element at x: its dofs, force object and buffers; zero the one it left."""
+        if not self._rail_from <= x <= self._rail_to:
+            raise InputError(f"wheel {wheel.name!r} left the rail (x = {x:.3f} m; rail "
+                             f"{self._rail_from:.3f} to {self._rail_to:.3f} m): lengthen the track or "
+                             "shorten the simulated time", field="simulation")
+        e, self._dofs[k], _ = self.rail.vertical_interpolation(x)
+        target = wheel.elements.get(e)
+        if target is None:
+            raise InputError(f"wheel {wheel.name!r} at x = {x:.3f} m is outside the rail stretch prepared "
+                             "for contact forces", field="simulation")
+        left = self._object[k]
+        if left is not None:
+            mbs.SetObjectParameter(left.object, "forceVector", np.zeros(left.size))
+        self._element[k], self._object[k] = e, target
+        self._template[k] = np.zeros(target.size)
+        self._template[k][target.wheel_position] = 1.0
+        self._buffer[k] = np.zeros(target.size)
+        return e
 
     # -- Exudyn user functions ----------------------------------------------
     def pre_newton(self, mbs, t, newton_iteration, discontinuous_iteration) -> None:
-        """Contact forces at the current coordinates, written into the loads."""
+        """Contact forces at the current coordinates, written into the wheels' force objects.
+
+        Parameters
+        ----------
+        mbs : exudyn.MainSystem
+            The system.
+        t : float
+            Time, in s (the end of the current step).
+        newton_iteration, discontinuous_iteration : int
+            Exudyn's counters (unused).
+        """
         self.calls += 1
         if self.static:
             t = 0.0
         if t != self._t:
             self._update_positions(t, mbs)
         q = mbs.systemData.GetODE2Coordinates(copy=False)
-        set_load = mbs.SetLoadParameter
+        set_parameter = mbs.SetObjectParameter
         force_out, penetration_out, deflection_out = self.force, self.penetration, self.rail_deflection
-        shared = {} if self._overlap else None
-        for k, wheel_load, iw, hertz, z, dofs, shape, loads in self._plan:
-            u = sum(map(mul, shape, map(q.__getitem__, dofs)))      # n0 q0 + n1 q1 + ..., left to right
-            d = u + z - q[iw]
-            force = hertz * d * math.sqrt(d) if d > 0.0 else 0.0
+        for k, wheel in enumerate(self.wheels):
+            u = sum(map(mul, self._shape[k], map(q.__getitem__, self._dofs[k])))   # n0 q0 + n1 q1 + ...
+            d = u + self._z[k] - q[wheel.vertical_index]
+            force = wheel.hertz_constant * d * math.sqrt(d) if d > 0.0 else 0.0
             force_out[k], penetration_out[k], deflection_out[k] = force, d, u
-            set_load(wheel_load, "load", force)
-            if shared is None:
-                for load, share in zip(loads, shape):
-                    set_load(load, "load", -force * share)
-            else:
-                for load, share in zip(loads, shape):
-                    shared[load] = shared.get(load, 0.0) - force * share
-        if shared:
-            for load, value in shared.items():
-                set_load(load, "load", value)
+            buffer = self._buffer[k]
+            np.multiply(self._template[k], force, out=buffer)
+            set_parameter(self._object[k].object, "forceVector", buffer)
 
     def jacobian(self, mbs, t, factor_ode2, factor_ode2_t, factor_ode1):
-        """Contact stiffness, RHS convention: -factor * k g g^T, g = dd/dq = (N on the rail, -1 on the wheel)."""
+        """Contact stiffness, RHS convention: -factor * k g g^T, g = dd/dq = (N on the rail, -1 on the wheel).
+
+        Parameters
+        ----------
+        mbs : exudyn.MainSystem
+            The system.
+        t : float
+            Time, in s.
+        factor_ode2, factor_ode2_t, factor_ode1 : float
+            Exudyn's factors on the stiffness, damping and ODE1 parts.
+
+        Returns
+        -------
+        exudyn.MatrixContainer
+            The sparse contact stiffness (system size).
+        """
         import exudyn as exu
+        self.jacobian_calls += 1
         if self.static:
             t = 0.0
         if t != self._t:

@@ -330,7 +330,8 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
                  wheel_geometry: dict | None = None) -> PassByModel:
     """Assemble track, vehicle and contact of ``scenario`` in a new Exudyn system (no solve)."""
     from .wheel import CircularWheel, step_contact_phases, tabulate_centre_path
-    from .contact import ContactWheel, MovingContact, hertz_constant_from_linear_stiffness, hertz_constant_from_radii
+    from .contact import (ContactWheel, MovingContact, add_contact_elements, hertz_constant_from_linear_stiffness,
+                          hertz_constant_from_radii)
     from .track import build_track, new_system
     from .vehicle import static_solution, with_conditions
     from .vehicle_build import add_body_sensors, add_passby_graphics, build_vehicle
@@ -369,17 +370,17 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
                     f"Hertz theory from the wheel radius and a rail crown radius of {settings.rail_crown_radius_m} m")
 
     import exudyn as exu
-    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate, SensorObject
+    from exudyn.itemInterface import SensorObject
     container, mbs = new_system()
     model = build_track(mbs, track, gravity_m_s2=gravity, loss_factor_frequency_hz=settings.loss_factor_frequency_hz)
     handles = build_vehicle(mbs, vehicle, gravity=gravity)
-    wheel_loads = {h.body: mbs.AddLoad(LoadCoordinate(markerNumber=h.marker_vertical, load=0.0))
-                   for h in handles.contacts}
     x_min = geometry.x_reference_start_m + min(offsets) - 1.0
     x_max = geometry.x_reference_start_m + max(offsets) + c.speed_m_s * geometry.end_time_s + 1.0
-    rail_loads = {(node, coordinate): mbs.AddLoad(LoadCoordinate(markerNumber=mbs.AddMarker(
-        MarkerNodeCoordinate(nodeNumber=node, coordinate=coordinate)), load=0.0))
-        for node, coordinate in model.contact_coordinates(x_min, x_max)}
+    travel = {h.body: (geometry.x_reference_start_m + h.x_m, geometry.x_reference_start_m + h.x_m
+                       + c.speed_m_s * geometry.end_time_s) for h in handles.contacts}
+    contact_elements = {h.body: add_contact_elements(mbs, model, h.node, h.vertical_coordinate,
+                                                     travel[h.body][0] - 0.01, travel[h.body][1] + 0.01)
+                        for h in handles.contacts}
     ballast_sensors = [mbs.AddSensor(SensorObject(objectNumber=b, storeInternal=True, writeToFile=False,
                                                   outputVariableType=exu.OutputVariableType.Force))
                        if b is not None else None for b in model.ballast_connectors]
@@ -397,9 +398,9 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
         x1 = x0 + c.speed_m_s * geometry.end_time_s
         table = tabulate_centre_path(profile, wheel_shape, x0 - 0.01, x1 + 0.01, settings.path_resolution_m)
         wheels.append(ContactWheel(name=body.name, vertical_index=indices[body.name].vertical, x_start_m=x0,
-                                   hertz_constant=hertz[body.name], centre_path=table, load=wheel_loads[body.name]))
-    loads_by_index = {mbs.GetNodeODE2Index(node) + coordinate: load for (node, coordinate), load in rail_loads.items()}
-    contact = MovingContact(wheels, c.speed_m_s, model, loads_by_index, mbs.systemData.ODE2Size())
+                                   hertz_constant=hertz[body.name], centre_path=table,
+                                   elements=contact_elements[body.name]))
+    contact = MovingContact(wheels, c.speed_m_s, model, mbs.systemData.ODE2Size())
     mbs.SetPreNewtonResidualUserFunction(contact.pre_newton)
     mbs.SetSystemJacobianUserFunction(contact.jacobian)
     return PassByModel(system_container=container, mbs=mbs, contact=contact, track_model=model, vehicle=vehicle,

@@ -206,6 +206,30 @@ class TrackModel:
         """Index of the rail element containing x (clipped to the rail)."""
         return self.interpolation.element_of(x_m)
 
+    def element_coordinates(self, element: int) -> tuple[list[int], tuple[int, ...]]:
+        """The rail nodes of an element and where its interpolation's coordinates sit among theirs.
+
+        Parameters
+        ----------
+        element : int
+            Rail element index.
+
+        Returns
+        -------
+        nodes : list of int
+            Exudyn node numbers of the element's nodes, in order.
+        positions : tuple of int
+            For each entry of :meth:`RailInterpolation.entries`, its position in
+            the nodes' coordinates laid end to end (ANCF nodes have 4: x, y, x',
+            y'; Timoshenko nodes 3: x, y, theta).
+        """
+        entries = self.interpolation.entries(element)
+        node_index = sorted({node for node, _ in entries})
+        per_node = 3 if self.track.rail.theory == "timoshenko" else 4
+        local = {0: 1, 1: self._second_coordinate}
+        positions = tuple(node_index.index(node) * per_node + local[kind] for node, kind in entries)
+        return [self.rail_nodes[i] for i in node_index], positions
+
     def shape_at(self, x_m: float) -> tuple[int, np.ndarray]:
         """(element, N): the rail's vertical deflection at x is N @ the element's coordinates of
         :meth:`RailInterpolation.entries` ([y_a, y'_a, y_b, y'_b] for ANCF)."""
