@@ -33,8 +33,17 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, SolverError
-from .tomlio import Table
-from .track import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, GRAVITY_M_S2, Track
+from .passby_plan import (PassByGeometry, PassBySettings, check_time_step, contact_lost_in_coarse_steps,
+                          lay_track_around, passby_settings_from_table, plan_passby, segment_steps, time_segments)
+from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
+                            uniform_samples)
+from .track import GRAVITY_M_S2, Track
+
+__all__ = [  # the solve, and (re-exported) its plan and record
+    "dynamic_settings", "PassByModel", "build_passby", "simulate", "solve_static", "SOFT_SUPPORT_DEFLECTION_M",
+    "PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
+    "time_segments", "PassBy", "RailHistory", "WheelRecord",
+]
 
 
 def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: float = 0.8,
@@ -80,222 +89,6 @@ def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: 
     settings.show.computationTime = False
     settings.show.statistics = False
     return settings
-
-
-# ---------------------------------------------------------------------------
-# Settings of a pass-by ([simulation] table of a scenario)
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class PassBySettings:
-    """How a pass-by is simulated (the scenario's ``[simulation]`` table)."""
-
-    time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
-    coarse_time_step_s: float | None = 1e-4  # away from the impacts (None: time_step_s throughout)
-    fine_before_s: float = 0.002           # fine steps from this long before each wheel's encounter ...
-    fine_after_s: float = 0.02             # ... to this long after its departure
-    spectral_radius: float = 0.8
-    settle_distance_m: float = 1.0         # travel before the leading wheel meets the step
-    decay_time_s: float = 0.1              # record after the trailing wheel has left the step
-    end_margin_m: float = 2.16             # wheels stay 3 sleeper bays away from the rail ends
-    track_layout: str = "auto"             # "auto": sleepers laid around the step; "as_given"
-    duration_s: float | None = None        # fixed record length instead of the geometry's
-    hertz: str = "linearised"              # "linearised": k_Hz at the static load; "radii": Hertz theory
-    hertz_stiffness_n_per_m: float = 1e9   # appendix, k_Hz
-    rail_crown_radius_m: float = 0.3       # for hertz = "radii"
-    path_resolution_m: float = 1e-5        # wheel-centre path table spacing
-    solution_period_s: float = 5e-4        # Exudyn solution file and rail history: one frame every ... s
-    view_deflection_scale: float = 100.0   # viewer and VTK export: vertical displacements drawn x this
-    loss_factor_frequency_hz: float = DEFAULT_LOSS_FACTOR_FREQUENCY_HZ  # loss factors -> viscous dampers here
-
-
-def passby_settings_from_table(table: Table) -> PassBySettings:
-    d = PassBySettings()
-    duration = table.raw("duration_s", None)
-    coarse = table.raw("coarse_time_step_s", d.coarse_time_step_s)
-    settings = PassBySettings(
-        time_step_s=table.positive("time_step_s", d.time_step_s),
-        coarse_time_step_s=None if coarse is None or coarse == 0 else table.positive("coarse_time_step_s", coarse),
-        fine_before_s=table.nonnegative("fine_before_s", d.fine_before_s),
-        fine_after_s=table.nonnegative("fine_after_s", d.fine_after_s),
-        spectral_radius=table.number("spectral_radius", d.spectral_radius, minimum=0.0, maximum=1.0),
-        settle_distance_m=table.nonnegative("settle_distance_m", d.settle_distance_m),
-        decay_time_s=table.nonnegative("decay_time_s", d.decay_time_s),
-        end_margin_m=table.nonnegative("end_margin_m", d.end_margin_m),
-        track_layout=table.string("track_layout", d.track_layout, choices=("auto", "as_given")),
-        duration_s=None if duration is None else table.positive("duration_s"),
-        hertz=table.string("hertz", d.hertz, choices=("linearised", "radii")),
-        hertz_stiffness_n_per_m=table.positive("hertz_stiffness_n_per_m", d.hertz_stiffness_n_per_m),
-        rail_crown_radius_m=table.positive("rail_crown_radius_m", d.rail_crown_radius_m),
-        path_resolution_m=table.positive("path_resolution_m", d.path_resolution_m),
-        solution_period_s=table.positive("solution_period_s", d.solution_period_s),
-        view_deflection_scale=table.positive("view_deflection_scale", d.view_deflection_scale),
-        loss_factor_frequency_hz=table.positive("loss_factor_frequency_hz", d.loss_factor_frequency_hz),
-    )
-    table.finish()
-    return settings
-
-
-# ---------------------------------------------------------------------------
-# The record
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class WheelRecord:
-    """Contact history of one wheel."""
-
-    name: str
-    x_start_m: float
-    hertz_constant: float
-    static_load_n: float
-    force_n: np.ndarray
-    penetration_m: np.ndarray
-    rail_deflection_m: np.ndarray
-
-    @property
-    def in_contact(self) -> np.ndarray:
-        return self.penetration_m > 0
-
-
-@dataclass(frozen=True)
-class RailHistory:
-    """Vertical deflection of every rail node, one frame every ``simulation.solution_period_s``.
-
-    ``deflection_m[k, i]`` is the displacement (m, up positive, gravity
-    included) of the node at ``node_x_m[i]`` at ``time_s[k]``, ``slope[k, i]``
-    the rail's slope there (the element's cubic Hermite shape in between,
-    :func:`urva_exudyn.track.hermite_shape`); frame 0 is the
-    static equilibrium.  The frames are the ends of the first time steps at or
-    after each multiple of the period, so their times are those of the
-    solution file.
-    """
-
-    time_s: np.ndarray        # (n_frames,)
-    node_x_m: np.ndarray      # (n_nodes,)
-    deflection_m: np.ndarray  # (n_frames, n_nodes)
-    slope: np.ndarray         # (n_frames, n_nodes): dy/dx, for the Hermite shape between the nodes
-
-
-@dataclass(frozen=True)
-class PassBy:
-    """Everything a pass-by produced (SI units, vertical up, accelerations dynamic)."""
-
-    time_s: np.ndarray
-    speed_m_s: float
-    bodies: dict                 # name -> vehicle.BodySignals
-    wheels: tuple[WheelRecord, ...]
-    sleeper_x_m: np.ndarray
-    sleeper_force_n: np.ndarray  # (n_sleepers, n_t): force on the ground, positive downward
-    track: Track
-    static_wheel_loads_n: dict
-    static_ballast_force_n: float
-    weight_n: float              # vehicle + rail + sleepers
-    step_position_m: float
-    phases_m: np.ndarray | None  # the step's four contact phases (wheel-centre x), if a step
-    hertz_source: str
-    time_step_s: float
-    cpu_time_s: float
-    solution_file: str | None = None
-    info: dict = field(default_factory=dict)
-    rail: RailHistory | None = None   # rail node deflections at the solution period
-
-    def wheel(self, name: str) -> WheelRecord:
-        for w in self.wheels:
-            if w.name == name:
-                return w
-        raise KeyError(f"no contact wheel {name!r} (have {', '.join(w.name for w in self.wheels)})")
-
-    def phase_times_s(self, wheel: str) -> np.ndarray | None:
-        """Times at which ``wheel`` reaches the four contact phases of the step."""
-        if self.phases_m is None or self.speed_m_s <= 0:
-            return None
-        return (self.phases_m - self.wheel(wheel).x_start_m) / self.speed_m_s
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """signals.csv columns: time, every body's acceleration/velocity/displacement, contact forces."""
-        out = {"time_s": self.time_s}
-        for name, signals in self.bodies.items():
-            out[f"{name}_acc_m_s2"] = signals.acceleration_m_s2
-            out[f"{name}_vel_m_s"] = signals.velocity_m_s
-            out[f"{name}_disp_m"] = signals.displacement_m
-        for w in self.wheels:
-            out[f"contact_force_{w.name}_n"] = w.force_n
-            out[f"rail_deflection_{w.name}_m"] = w.rail_deflection_m
-        return out
-
-
-# ---------------------------------------------------------------------------
-# Geometry of the pass-by
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class PassByGeometry:
-    x_reference_start_m: float   # vehicle reference point at t = 0
-    end_time_s: float
-    track: Track
-    contact_duration_s: float | None
-
-
-def plan_passby(track: Track, wheel_offsets_m: list[float], speed_m_s: float, step_position_m: float,
-                step_reach_m: tuple[float, float], settings: PassBySettings) -> PassByGeometry:
-    """Where the vehicle starts, how long the record is, and on which sleepers.
-
-    ``step_reach_m`` = (encounter offset before the step, departure offset after it)
-    of the wheel-centre path, e.g. (sqrt(2Rh), l + sqrt(2Rh)) for a step.
-    """
-    lead, trail = max(wheel_offsets_m), min(wheel_offsets_m)
-    first_contact = step_position_m - step_reach_m[0]
-    last_contact = step_position_m + step_reach_m[1]
-    x_start = first_contact - settings.settle_distance_m - lead
-    if settings.duration_s is not None:
-        end_time = settings.duration_s
-    elif speed_m_s > 0:
-        end_time = (last_contact - (x_start + trail)) / speed_m_s + settings.decay_time_s
-    else:
-        end_time = settings.decay_time_s
-    x_end = x_start + speed_m_s * end_time
-    needed_from = x_start + trail - settings.end_margin_m
-    needed_to = x_end + lead + settings.end_margin_m
-    on_grid = np.allclose(track.positions_m / track.nominal_spacing_m,
-                          np.round(track.positions_m / track.nominal_spacing_m), atol=1e-6)
-    if settings.track_layout == "auto" and on_grid:
-        track = lay_track_around(track, needed_from, needed_to)
-    elif not track.rail_start_m <= step_position_m <= track.rail_end_m:
-        raise InputError(
-            f"lies off the track, which is too short to reach it: the rail runs from {track.rail_start_m:.2f} to "
-            f"{track.rail_end_m:.2f} m and the track is used as given (simulation.track_layout = \"as_given\", or "
-            "sleepers off the grid); put the step on the rail, add sleepers up to it, or set "
-            "simulation.track_layout = \"auto\" to lay sleepers around it",
-            field="conditions.step_position_m", value=step_position_m)
-    elif track.rail_start_m > needed_from + 1e-9 or track.rail_end_m < needed_to - 1e-9:
-        raise InputError(
-            f"the track ({track.rail_start_m:.2f} to {track.rail_end_m:.2f} m) is too short for this pass-by: "
-            f"the wheels run from {x_start + trail:.2f} to {x_end + lead:.2f} m and need "
-            f"{settings.end_margin_m:.2f} m to each rail end ({needed_from:.2f} to {needed_to:.2f} m); "
-            "add sleepers, set simulation.track_layout = \"auto\", or shorten simulation.settle_distance_m / "
-            "decay_time_s", field="simulation.track_layout", value="as_given")
-    duration = None
-    if speed_m_s > 0 and (step_reach_m[0] + step_reach_m[1]) > 0:
-        duration = (step_reach_m[0] + step_reach_m[1]) / speed_m_s
-    return PassByGeometry(x_reference_start_m=x_start, end_time_s=end_time, track=track,
-                          contact_duration_s=duration)
-
-
-def lay_track_around(track: Track, x_from: float, x_to: float) -> Track:
-    """Sleepers on the track's grid (whole multiples of the spacing) covering [x_from, x_to].
-
-    A sleeper of the given track at a grid position keeps its properties
-    (per-sleeper overrides stay where they were); new sleepers get the
-    track's default support properties.
-    """
-    spacing = track.nominal_spacing_m
-    first = math.floor((x_from + track.end_overhang_m) / spacing)
-    last = math.ceil((x_to - track.end_overhang_m) / spacing)
-    given = {round(s.position_m / spacing): s for s in track.supports
-             if abs(s.position_m / spacing - round(s.position_m / spacing)) < 1e-6}
-    default = track.default_support or track.supports[0]
-    supports = tuple(dataclasses.replace(given.get(k, default), position_m=k * spacing) for k in range(first, last + 1))
-    return dataclasses.replace(track, supports=supports)
 
 
 # ---------------------------------------------------------------------------
@@ -352,7 +145,7 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
         phases = step_contact_phases(radius, c.step_height_m, c.step_length_m, c.step_position_m).as_array()
     reach = (0.0, 0.0) if phases is None else (c.step_position_m - phases[0], phases[3] - c.step_position_m)
     geometry = plan_passby(scenario.track, offsets, c.speed_m_s, c.step_position_m, reach, settings)
-    _check_time_step(settings.time_step_s, geometry.contact_duration_s)
+    check_time_step(settings.time_step_s, geometry.contact_duration_s)
     track = geometry.track
     gravity = GRAVITY_M_S2
 
@@ -429,7 +222,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
 
     segments = time_segments(pm)
     n_fine = max(1, int(math.ceil(pm.geometry.end_time_s / settings.time_step_s - 1e-9)))
-    bar = _progress(sum(_steps(seg) for seg in segments), progress)
+    bar = _progress(sum(segment_steps(seg) for seg in segments), progress)
     contact_t, contact_values = [0.0], [[list(contact.force), list(contact.penetration), list(contact.rail_deflection)]]
     rail_frames = _RailSampler(mbs, model.rail_vertical_index, model.rail_slope_index, settings.solution_period_s,
                                settings.time_step_s)
@@ -457,7 +250,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                 mbs.SolveDynamic(run_settings, updateInitialValues=True)
             pieces.append(_read_segment(mbs, pm))
         if len(parts) > 1 and solution_file:
-            _join_solution_files(parts, solution_file)
+            join_solution_files(parts, solution_file)
     except (exu.SolverError, exu.ModelError) as exc:
         cause = getattr(exc, "__context__", None)
         if isinstance(cause, InputError):
@@ -477,7 +270,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
             for part in parts:
                 Path(part).unlink(missing_ok=True)
     cpu = time.process_time() - started
-    lost_at = _contact_lost_in_coarse_steps(segments, settings.time_step_s, contact_t, contact_values)
+    lost_at = contact_lost_in_coarse_steps(segments, settings.time_step_s, contact_t, contact_values)
     if lost_at is not None:   # a landing is an impact: solve again with the fine step throughout
         fine = simulate(scenario, settings=dataclasses.replace(settings, coarse_time_step_s=None),
                         solution_file=solution_file, profile=profile, wheel_geometry=wheel_geometry,
@@ -487,11 +280,11 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         return dataclasses.replace(fine, cpu_time_s=fine.cpu_time_s + cpu)
 
     time_s = np.arange(n_fine + 1) * settings.time_step_s
-    bodies = _uniform_bodies(pieces, time_s)
-    sleeper_force = _uniform(np.concatenate([p["time"] for p in pieces]),
+    bodies = uniform_bodies(pieces, time_s)
+    sleeper_force = uniform_samples(np.concatenate([p["time"] for p in pieces]),
                              np.concatenate([p["sleepers"] for p in pieces], axis=1), time_s)
     values = np.array(contact_values)  # (n_recorded, 3, n_wheels)
-    record = _uniform(np.array(contact_t), np.moveaxis(values, 0, -1), time_s)
+    record = uniform_samples(np.array(contact_t), np.moveaxis(values, 0, -1), time_s)
     record[0] = np.maximum(record[0], 0.0)   # a spline through coarse samples can dip below zero force
     records = tuple(WheelRecord(name=w.name, x_start_m=w.x_start_m, hertz_constant=w.hertz_constant,
                                 static_load_n=static_loads[w.name], force_n=record[0, k], penetration_m=record[1, k],
@@ -506,42 +299,12 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                   step_position_m=pm.step_position_m, phases_m=pm.phases_m, hertz_source=pm.hertz_source,
                   time_step_s=settings.time_step_s, cpu_time_s=cpu,
                   solution_file=str(solution_file) if solution_file else None,
-                  info={"contact_calls": contact.calls, "steps": sum(_steps(seg) for seg in segments),
+                  info={"contact_calls": contact.calls, "steps": sum(segment_steps(seg) for seg in segments),
                         "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
                         "coordinates": mbs.systemData.ODE2Size(),
                         **_track_model_note(track, settings)},
                   rail=RailHistory(time_s=np.array(rail_frames.time_s), node_x_m=model.node_x_m.copy(),
                                    deflection_m=np.array(rail_frames.deflection_m), slope=np.array(rail_frames.slope)))
-
-
-def _join_solution_files(parts: list[str], target) -> None:
-    """Join binary Exudyn solution files of consecutive segments into one (the first's header, the last's end).
-
-    A binary solution file is a header ending with the string "EndOfHeader",
-    rows of [index n, n reals: time, coordinates, ...], an index -1 and a
-    closing record.  A segment starts with the state its predecessor ended
-    with: that repeated row is dropped.
-    """
-    blobs = [Path(p).read_bytes() for p in parts]
-    index_size, real_size = blobs[0][7], blobs[0][8]
-    index_type = {4: "<i4", 8: "<i8"}[index_size]
-    real_type = {4: "<f4", 8: "<f8"}[real_size]
-    rows, last_time = [], None
-    for blob in blobs:
-        position = blob.index(b"EndOfHeader") + len(b"EndOfHeader")
-        while True:
-            n = int(np.frombuffer(blob, index_type, 1, position)[0])
-            if n == -1:
-                break
-            end = position + index_size + n * real_size
-            row_time = float(np.frombuffer(blob, real_type, 1, position + index_size)[0])
-            if last_time is None or row_time > last_time + 1e-12:
-                rows.append(blob[position:end])
-                last_time = row_time
-            position = end
-        closing = blob[position:]
-    Path(target).write_bytes(blobs[0][:blobs[0].index(b"EndOfHeader") + len(b"EndOfHeader")] + b"".join(rows)
-                             + closing)
 
 
 class _RailSampler:
@@ -573,77 +336,6 @@ class _RailSampler:
         self.next_s = self.start_s + periods * self.period_s
 
 
-def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
-    """(start, end, step) of the solve: fine steps around each wheel's contact with the step, coarse elsewhere.
-
-    The fine step (``time_step_s``) covers, for every contact wheel, the time
-    from ``fine_before_s`` before its encounter with the step to ``fine_after_s``
-    after its departure; the rest of the record (settling, the decay between and
-    after the impacts) uses ``coarse_time_step_s``.  Without a step (roughness,
-    flats, any [[irregularity]] besides the step, at rest) or without a coarse step
-    the fine step is used throughout.
-    Segment ends are rounded to whole fine steps, so every segment is a whole
-    number of its own steps and the record can be put on the fine grid.
-    """
-    s = pm.settings
-    end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
-    coarse = s.coarse_time_step_s
-    if (coarse is None or coarse <= s.time_step_s or pm.phases_m is None or pm.speed_m_s <= 0
-            or not pm.localised):
-        return [(0.0, end, s.time_step_s)]
-    windows = []
-    for wheel in pm.contact.wheels:
-        t_enc = (pm.phases_m[0] - wheel.x_start_m) / pm.speed_m_s - s.fine_before_s
-        t_dep = (pm.phases_m[3] - wheel.x_start_m) / pm.speed_m_s + s.fine_after_s
-        if t_enc < end:
-            windows.append((max(t_enc, 0.0), min(t_dep, end)))
-    if not windows:
-        return [(0.0, end, coarse if coarse > s.time_step_s else s.time_step_s)]
-    windows.sort()
-    merged = [list(windows[0])]
-    for lo, hi in windows[1:]:
-        if lo <= merged[-1][1]:
-            merged[-1][1] = max(merged[-1][1], hi)
-        else:
-            merged.append([lo, hi])
-    ratio = max(1, int(round(coarse / s.time_step_s)))
-    grid = ratio * s.time_step_s                      # coarse segments end on whole coarse steps
-    segments, t = [], 0.0
-    for lo, hi in merged:
-        lo = math.floor(lo / grid) * grid
-        hi = min(math.ceil(hi / grid) * grid, end)
-        if lo > t + 1e-12:
-            segments.append((t, lo, grid))
-        if hi > max(lo, t) + 1e-12:
-            segments.append((max(lo, t), hi, s.time_step_s))
-        t = max(t, hi)
-    if end > t + 1e-12:
-        segments.append((t, end, grid))
-    return segments
-
-
-def _contact_lost_in_coarse_steps(segments, fine_step_s: float, times_s: list, values: list) -> float | None:
-    """The first time (s) at which a wheel was off the rail inside a coarse segment, or None.
-
-    The coarse step is only valid away from impacts; a wheel in flight lands
-    with an impact that the coarse step does not resolve.  ``values`` holds
-    (force, penetration, rail deflection) per wheel at each of ``times_s``.
-    """
-    t = np.asarray(times_s)
-    off = np.any(np.asarray(values)[:, 1, :] <= 0, axis=1)
-    for t0, t1, h in segments:
-        if h > fine_step_s * (1 + 1e-9):
-            inside = off & (t > t0 + 1e-12) & (t <= t1 + 1e-12)
-            if inside.any():
-                return float(t[np.argmax(inside)])
-    return None
-
-
-def _steps(segment) -> int:
-    t0, t1, h = segment
-    return max(1, int(round((t1 - t0) / h)))
-
-
 def _read_segment(mbs, pm: "PassByModel") -> dict:
     """Sensor data of the segment just solved (Exudyn keeps only the last solve's stored data)."""
     from .vehicle_build import read_body_signals
@@ -656,46 +348,6 @@ def _read_segment(mbs, pm: "PassByModel") -> dict:
             data = np.asarray(mbs.GetSensorStoredData(sensor))
             sleepers[i] = -data[-len(t):, 1]  # connector force k x + d v (x up) -> on the ground, down +
     return {"time": t, "bodies": bodies, "sleepers": sleepers}
-
-
-def _uniform(t: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """Values (..., n) at times t (increasing, possibly repeated at segment joins) on the uniform grid.
-
-    Samples already on the grid are taken as they are; those of coarse
-    segments are interpolated with a cubic spline (the coarse step resolves the
-    content there: it is used only away from the impacts).
-    """
-    from scipy.interpolate import CubicSpline
-    t, keep = np.unique(np.round(t, 12), return_index=True)
-    values = np.asarray(values)[..., keep]
-    if len(t) == len(grid) and np.allclose(t, grid, atol=1e-12):
-        return values
-    return CubicSpline(t, values, axis=-1)(grid)
-
-
-def _uniform_bodies(pieces: list[dict], grid: np.ndarray) -> dict:
-    import dataclasses
-    t = np.concatenate([p["time"] for p in pieces])
-    out = {}
-    for name, first in pieces[0]["bodies"].items():
-        fields = {}
-        for f in dataclasses.fields(first):
-            if f.name in ("name", "time_s") or getattr(first, f.name) is None:
-                continue
-            fields[f.name] = _uniform(t, np.concatenate([getattr(p["bodies"][name], f.name) for p in pieces]), grid)
-        out[name] = dataclasses.replace(first, time_s=grid, **fields)
-    return out
-
-
-def _check_time_step(time_step_s: float, contact_duration_s: float | None) -> None:
-    if contact_duration_s is None:
-        return
-    limit = contact_duration_s / 20
-    if time_step_s > limit:
-        raise InputError(f"is too coarse for the contact: the wheel passes the discontinuity in "
-                         f"{contact_duration_s * 1e3:.3g} ms, and a time step of at most a twentieth of that "
-                         f"({limit:.3g} s) is needed; set simulation.time_step_s <= {limit:.3g}",
-                         field="simulation.time_step_s", value=time_step_s)
 
 
 def _track_model_note(track: Track, settings: PassBySettings) -> dict:

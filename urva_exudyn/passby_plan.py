@@ -1,0 +1,232 @@
+"""Planning a pass-by, no Exudyn: its settings, where the vehicle starts, on which sleepers, in which time segments.
+
+:class:`PassBySettings` is the scenario's ``[simulation]`` table;
+:func:`plan_passby` places the vehicle and the record around the step and lays
+the sleepers; :func:`time_segments` cuts the record into fine-step intervals
+around the impacts and coarse-step intervals elsewhere.  The solve itself is
+:func:`urva_exudyn.passby.simulate`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .tomlio import Table
+from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
+
+__all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
+           "time_segments", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps"]
+
+
+# ---------------------------------------------------------------------------
+# Settings of a pass-by ([simulation] table of a scenario)
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PassBySettings:
+    """How a pass-by is simulated (the scenario's ``[simulation]`` table)."""
+
+    time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
+    coarse_time_step_s: float | None = 1e-4  # away from the impacts (None: time_step_s throughout)
+    fine_before_s: float = 0.002           # fine steps from this long before each wheel's encounter ...
+    fine_after_s: float = 0.02             # ... to this long after its departure
+    spectral_radius: float = 0.8
+    settle_distance_m: float = 1.0         # travel before the leading wheel meets the step
+    decay_time_s: float = 0.1              # record after the trailing wheel has left the step
+    end_margin_m: float = 2.16             # wheels stay 3 sleeper bays away from the rail ends
+    track_layout: str = "auto"             # "auto": sleepers laid around the step; "as_given"
+    duration_s: float | None = None        # fixed record length instead of the geometry's
+    hertz: str = "linearised"              # "linearised": k_Hz at the static load; "radii": Hertz theory
+    hertz_stiffness_n_per_m: float = 1e9   # appendix, k_Hz
+    rail_crown_radius_m: float = 0.3       # for hertz = "radii"
+    path_resolution_m: float = 1e-5        # wheel-centre path table spacing
+    solution_period_s: float = 5e-4        # Exudyn solution file and rail history: one frame every ... s
+    view_deflection_scale: float = 100.0   # viewer and VTK export: vertical displacements drawn x this
+    loss_factor_frequency_hz: float = DEFAULT_LOSS_FACTOR_FREQUENCY_HZ  # loss factors -> viscous dampers here
+
+
+def passby_settings_from_table(table: Table) -> PassBySettings:
+    d = PassBySettings()
+    duration = table.raw("duration_s", None)
+    coarse = table.raw("coarse_time_step_s", d.coarse_time_step_s)
+    settings = PassBySettings(
+        time_step_s=table.positive("time_step_s", d.time_step_s),
+        coarse_time_step_s=None if coarse is None or coarse == 0 else table.positive("coarse_time_step_s", coarse),
+        fine_before_s=table.nonnegative("fine_before_s", d.fine_before_s),
+        fine_after_s=table.nonnegative("fine_after_s", d.fine_after_s),
+        spectral_radius=table.number("spectral_radius", d.spectral_radius, minimum=0.0, maximum=1.0),
+        settle_distance_m=table.nonnegative("settle_distance_m", d.settle_distance_m),
+        decay_time_s=table.nonnegative("decay_time_s", d.decay_time_s),
+        end_margin_m=table.nonnegative("end_margin_m", d.end_margin_m),
+        track_layout=table.string("track_layout", d.track_layout, choices=("auto", "as_given")),
+        duration_s=None if duration is None else table.positive("duration_s"),
+        hertz=table.string("hertz", d.hertz, choices=("linearised", "radii")),
+        hertz_stiffness_n_per_m=table.positive("hertz_stiffness_n_per_m", d.hertz_stiffness_n_per_m),
+        rail_crown_radius_m=table.positive("rail_crown_radius_m", d.rail_crown_radius_m),
+        path_resolution_m=table.positive("path_resolution_m", d.path_resolution_m),
+        solution_period_s=table.positive("solution_period_s", d.solution_period_s),
+        view_deflection_scale=table.positive("view_deflection_scale", d.view_deflection_scale),
+        loss_factor_frequency_hz=table.positive("loss_factor_frequency_hz", d.loss_factor_frequency_hz),
+    )
+    table.finish()
+    return settings
+
+
+# ---------------------------------------------------------------------------
+# Geometry of the pass-by
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PassByGeometry:
+    x_reference_start_m: float   # vehicle reference point at t = 0
+    end_time_s: float
+    track: Track
+    contact_duration_s: float | None
+
+
+def plan_passby(track: Track, wheel_offsets_m: list[float], speed_m_s: float, step_position_m: float,
+                step_reach_m: tuple[float, float], settings: PassBySettings) -> PassByGeometry:
+    """Where the vehicle starts, how long the record is, and on which sleepers.
+
+    ``step_reach_m`` = (encounter offset before the step, departure offset after it)
+    of the wheel-centre path, e.g. (sqrt(2Rh), l + sqrt(2Rh)) for a step.
+    """
+    lead, trail = max(wheel_offsets_m), min(wheel_offsets_m)
+    first_contact = step_position_m - step_reach_m[0]
+    last_contact = step_position_m + step_reach_m[1]
+    x_start = first_contact - settings.settle_distance_m - lead
+    if settings.duration_s is not None:
+        end_time = settings.duration_s
+    elif speed_m_s > 0:
+        end_time = (last_contact - (x_start + trail)) / speed_m_s + settings.decay_time_s
+    else:
+        end_time = settings.decay_time_s
+    x_end = x_start + speed_m_s * end_time
+    needed_from = x_start + trail - settings.end_margin_m
+    needed_to = x_end + lead + settings.end_margin_m
+    on_grid = np.allclose(track.positions_m / track.nominal_spacing_m,
+                          np.round(track.positions_m / track.nominal_spacing_m), atol=1e-6)
+    if settings.track_layout == "auto" and on_grid:
+        track = lay_track_around(track, needed_from, needed_to)
+    elif not track.rail_start_m <= step_position_m <= track.rail_end_m:
+        raise InputError(
+            f"lies off the track, which is too short to reach it: the rail runs from {track.rail_start_m:.2f} to "
+            f"{track.rail_end_m:.2f} m and the track is used as given (simulation.track_layout = \"as_given\", or "
+            "sleepers off the grid); put the step on the rail, add sleepers up to it, or set "
+            "simulation.track_layout = \"auto\" to lay sleepers around it",
+            field="conditions.step_position_m", value=step_position_m)
+    elif track.rail_start_m > needed_from + 1e-9 or track.rail_end_m < needed_to - 1e-9:
+        raise InputError(
+            f"the track ({track.rail_start_m:.2f} to {track.rail_end_m:.2f} m) is too short for this pass-by: "
+            f"the wheels run from {x_start + trail:.2f} to {x_end + lead:.2f} m and need "
+            f"{settings.end_margin_m:.2f} m to each rail end ({needed_from:.2f} to {needed_to:.2f} m); "
+            "add sleepers, set simulation.track_layout = \"auto\", or shorten simulation.settle_distance_m / "
+            "decay_time_s", field="simulation.track_layout", value="as_given")
+    duration = None
+    if speed_m_s > 0 and (step_reach_m[0] + step_reach_m[1]) > 0:
+        duration = (step_reach_m[0] + step_reach_m[1]) / speed_m_s
+    return PassByGeometry(x_reference_start_m=x_start, end_time_s=end_time, track=track,
+                          contact_duration_s=duration)
+
+
+def lay_track_around(track: Track, x_from: float, x_to: float) -> Track:
+    """Sleepers on the track's grid (whole multiples of the spacing) covering [x_from, x_to].
+
+    A sleeper of the given track at a grid position keeps its properties
+    (per-sleeper overrides stay where they were); new sleepers get the
+    track's default support properties.
+    """
+    spacing = track.nominal_spacing_m
+    first = math.floor((x_from + track.end_overhang_m) / spacing)
+    last = math.ceil((x_to - track.end_overhang_m) / spacing)
+    given = {round(s.position_m / spacing): s for s in track.supports
+             if abs(s.position_m / spacing - round(s.position_m / spacing)) < 1e-6}
+    default = track.default_support or track.supports[0]
+    supports = tuple(dataclasses.replace(given.get(k, default), position_m=k * spacing) for k in range(first, last + 1))
+    return dataclasses.replace(track, supports=supports)
+
+
+def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
+    """(start, end, step) of the solve: fine steps around each wheel's contact with the step, coarse elsewhere.
+
+    The fine step (``time_step_s``) covers, for every contact wheel, the time
+    from ``fine_before_s`` before its encounter with the step to ``fine_after_s``
+    after its departure; the rest of the record (settling, the decay between and
+    after the impacts) uses ``coarse_time_step_s``.  Without a step (roughness,
+    flats, any [[irregularity]] besides the step, at rest) or without a coarse step
+    the fine step is used throughout.
+    Segment ends are rounded to whole fine steps, so every segment is a whole
+    number of its own steps and the record can be put on the fine grid.
+    """
+    s = pm.settings
+    end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
+    coarse = s.coarse_time_step_s
+    if (coarse is None or coarse <= s.time_step_s or pm.phases_m is None or pm.speed_m_s <= 0
+            or not pm.localised):
+        return [(0.0, end, s.time_step_s)]
+    windows = []
+    for wheel in pm.contact.wheels:
+        t_enc = (pm.phases_m[0] - wheel.x_start_m) / pm.speed_m_s - s.fine_before_s
+        t_dep = (pm.phases_m[3] - wheel.x_start_m) / pm.speed_m_s + s.fine_after_s
+        if t_enc < end:
+            windows.append((max(t_enc, 0.0), min(t_dep, end)))
+    if not windows:
+        return [(0.0, end, coarse if coarse > s.time_step_s else s.time_step_s)]
+    windows.sort()
+    merged = [list(windows[0])]
+    for lo, hi in windows[1:]:
+        if lo <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], hi)
+        else:
+            merged.append([lo, hi])
+    ratio = max(1, int(round(coarse / s.time_step_s)))
+    grid = ratio * s.time_step_s                      # coarse segments end on whole coarse steps
+    segments, t = [], 0.0
+    for lo, hi in merged:
+        lo = math.floor(lo / grid) * grid
+        hi = min(math.ceil(hi / grid) * grid, end)
+        if lo > t + 1e-12:
+            segments.append((t, lo, grid))
+        if hi > max(lo, t) + 1e-12:
+            segments.append((max(lo, t), hi, s.time_step_s))
+        t = max(t, hi)
+    if end > t + 1e-12:
+        segments.append((t, end, grid))
+    return segments
+
+
+def contact_lost_in_coarse_steps(segments, fine_step_s: float, times_s: list, values: list) -> float | None:
+    """The first time (s) at which a wheel was off the rail inside a coarse segment, or None.
+
+    The coarse step is only valid away from impacts; a wheel in flight lands
+    with an impact that the coarse step does not resolve.  ``values`` holds
+    (force, penetration, rail deflection) per wheel at each of ``times_s``.
+    """
+    t = np.asarray(times_s)
+    off = np.any(np.asarray(values)[:, 1, :] <= 0, axis=1)
+    for t0, t1, h in segments:
+        if h > fine_step_s * (1 + 1e-9):
+            inside = off & (t > t0 + 1e-12) & (t <= t1 + 1e-12)
+            if inside.any():
+                return float(t[np.argmax(inside)])
+    return None
+
+
+def segment_steps(segment) -> int:
+    t0, t1, h = segment
+    return max(1, int(round((t1 - t0) / h)))
+
+
+def check_time_step(time_step_s: float, contact_duration_s: float | None) -> None:
+    if contact_duration_s is None:
+        return
+    limit = contact_duration_s / 20
+    if time_step_s > limit:
+        raise InputError(f"is too coarse for the contact: the wheel passes the discontinuity in "
+                         f"{contact_duration_s * 1e3:.3g} ms, and a time step of at most a twentieth of that "
+                         f"({limit:.3g} s) is needed; set simulation.time_step_s <= {limit:.3g}",
+                         field="simulation.time_step_s", value=time_step_s)
