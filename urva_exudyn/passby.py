@@ -34,7 +34,8 @@ import numpy as np
 
 from .errors import InputError, SolverError
 from .passby_plan import (PassByGeometry, PassBySettings, check_time_step, contact_lost_in_coarse_steps,
-                          lay_track_around, passby_settings_from_table, plan_passby, segment_steps, time_segments)
+                          lay_track_around, passby_settings_from_table, plan_passby, segment_steps, time_segments,
+                          window_chunks, window_track)
 from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
                             uniform_samples)
 from .track import GRAVITY_M_S2, Track
@@ -117,26 +118,18 @@ class PassByModel:
     step_position_m: float
     localised: bool = True   # the excitation is the step alone: fine steps are needed only around it
     graphics: object = None  # vehicle_build.PassByGraphics: the drawing of bodies and rail head
+    full_track: Track | None = None  # the whole pass-by's track (geometry.track is a window of it, or it)
 
 
-def build_passby(scenario, *, settings: PassBySettings | None = None, profile=None,
-                 wheel_geometry: dict | None = None) -> PassByModel:
-    """Assemble track, vehicle and contact of ``scenario`` in a new Exudyn system (no solve)."""
-    from .wheel import CircularWheel, step_contact_phases, tabulate_centre_path
-    from .contact import (ContactWheel, MovingContact, add_contact_elements, hertz_constant_from_linear_stiffness,
-                          hertz_constant_from_radii)
-    from .track import build_track, new_system
-    from .vehicle import static_solution, with_conditions
-    from .vehicle_build import add_body_sensors, add_passby_graphics, build_vehicle
-
-    settings = settings or scenario.simulation
+def _plan_of(scenario, settings: PassBySettings, profile, wheel_geometry) -> tuple:
+    """(geometry, vehicle with the scenario's conditions, localised, step phases) of a pass-by: no Exudyn."""
+    from .wheel import step_contact_phases
+    from .vehicle import with_conditions
     c = scenario.conditions
     vehicle = with_conditions(scenario.vehicle, tyre_stiffness_n_per_m=c.tyre_stiffness_n_per_m,
                               wheel_radius_m=c.wheel_radius_m) if scenario.vehicle.tyre is not None else \
         with_conditions(scenario.vehicle, wheel_radius_m=c.wheel_radius_m)
     localised = profile is None and not scenario.irregularities and not wheel_geometry
-    if profile is None:
-        profile = scenario.rail_profile()
     contacts = vehicle.contact_bodies
     offsets = [b.x_m for b in contacts]
     radius = max(b.wheel_radius_m or c.wheel_radius_m for b in contacts)
@@ -146,6 +139,53 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
     reach = (0.0, 0.0) if phases is None else (c.step_position_m - phases[0], phases[3] - c.step_position_m)
     geometry = plan_passby(scenario.track, offsets, c.speed_m_s, c.step_position_m, reach, settings)
     check_time_step(settings.time_step_s, geometry.contact_duration_s)
+    return geometry, vehicle, localised, phases
+
+
+def build_passby(scenario, *, settings: PassBySettings | None = None, profile=None,
+                 wheel_geometry: dict | None = None, window: tuple | None = None) -> PassByModel:
+    """Assemble track, vehicle and contact of ``scenario`` in a new Exudyn system (no solve).
+
+    Parameters
+    ----------
+    scenario : urva_exudyn.scenario.Scenario
+        The pass-by.
+    settings : PassBySettings, optional
+        Replaces ``scenario.simulation``.
+    profile : RailProfile, optional
+        Replaces the scenario's rail-head geometry.
+    wheel_geometry : dict, optional
+        Contact-body name -> wheel object for non-circular wheels.
+    window : tuple, optional
+        (track, start time in s, end time in s): build only this part of the
+        full track (a track window, :func:`urva_exudyn.passby_plan.window_chunks`),
+        with contact objects and wheel-centre paths for the wheels' travel
+        between the two times.  None: the full track and record.
+
+    Returns
+    -------
+    PassByModel
+        The assembled model.
+    """
+    from .wheel import CircularWheel
+    from .contact import (ContactWheel, MovingContact, add_contact_elements, hertz_constant_from_linear_stiffness,
+                          hertz_constant_from_radii)
+    from .track import build_track, new_system
+    from .vehicle import static_solution
+    from .vehicle_build import add_body_sensors, add_passby_graphics, build_vehicle
+
+    settings = settings or scenario.simulation
+    c = scenario.conditions
+    geometry, vehicle, localised, phases = _plan_of(scenario, settings, profile, wheel_geometry)
+    if profile is None:
+        profile = scenario.rail_profile()
+    contacts = vehicle.contact_bodies
+    offsets = [b.x_m for b in contacts]
+    full_track = geometry.track
+    t_from, t_to = 0.0, geometry.end_time_s
+    if window is not None:
+        window_track_, t_from, t_to, end_loads = window
+        geometry = dataclasses.replace(geometry, track=window_track_)
     track = geometry.track
     gravity = GRAVITY_M_S2
 
@@ -166,11 +206,13 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
     from exudyn.itemInterface import SensorObject
     container, mbs = new_system()
     model = build_track(mbs, track, gravity_m_s2=gravity, loss_factor_frequency_hz=settings.loss_factor_frequency_hz)
+    if window is not None:
+        _add_end_loads(mbs, model, end_loads)
     handles = build_vehicle(mbs, vehicle, gravity=gravity)
     x_min = geometry.x_reference_start_m + min(offsets) - 1.0
     x_max = geometry.x_reference_start_m + max(offsets) + c.speed_m_s * geometry.end_time_s + 1.0
-    travel = {h.body: (geometry.x_reference_start_m + h.x_m, geometry.x_reference_start_m + h.x_m
-                       + c.speed_m_s * geometry.end_time_s) for h in handles.contacts}
+    travel = {h.body: (geometry.x_reference_start_m + h.x_m + c.speed_m_s * t_from,
+                       geometry.x_reference_start_m + h.x_m + c.speed_m_s * t_to) for h in handles.contacts}
     contact_elements = {h.body: add_contact_elements(mbs, model, h.node, h.vertical_coordinate,
                                                      travel[h.body][0] - 0.01, travel[h.body][1] + 0.01)
                         for h in handles.contacts}
@@ -188,8 +230,8 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
     for body in contacts:
         wheel_shape = (wheel_geometry or {}).get(body.name) or CircularWheel(body.wheel_radius_m or c.wheel_radius_m)
         x0 = geometry.x_reference_start_m + body.x_m
-        x1 = x0 + c.speed_m_s * geometry.end_time_s
-        table = tabulate_centre_path(profile, wheel_shape, x0 - 0.01, x1 + 0.01, settings.path_resolution_m)
+        table = _centre_path_table(profile, wheel_shape, x0, x0 + c.speed_m_s * geometry.end_time_s,
+                                   travel[body.name], settings.path_resolution_m)
         wheels.append(ContactWheel(name=body.name, vertical_index=indices[body.name].vertical, x_start_m=x0,
                                    hertz_constant=hertz[body.name], centre_path=table,
                                    elements=contact_elements[body.name]))
@@ -200,55 +242,98 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
                        handles=handles, geometry=geometry, settings=settings, rigid_static=rigid, hertz=hertz,
                        hertz_source=hertz_source, phases_m=phases, ballast_sensors=ballast_sensors,
                        body_sensors=body_sensors, speed_m_s=c.speed_m_s, step_position_m=c.step_position_m,
-                       localised=localised, graphics=graphics)
+                       localised=localised, graphics=graphics, full_track=full_track)
 
 
 def simulate(scenario, *, settings: PassBySettings | None = None, solution_file: str | Path | None = None,
              profile=None, wheel_geometry: dict | None = None, progress: bool = False) -> PassBy:
-    """Simulate the pass-by of ``scenario`` (a :class:`urva_exudyn.scenario.Scenario`).
+    """Simulate the pass-by of ``scenario`` (paper sections 2.1 and 4).
 
-    ``profile`` (a rail profile of :mod:`urva_exudyn.rail_profile`) replaces the
-    scenario's rail-head geometry; ``wheel_geometry`` maps contact-body names to
-    wheel objects (e.g. a ``FlattedWheel``) for non-circular wheels.
+    Static equilibrium first (:func:`solve_static`), then generalized-alpha in
+    the time segments of :func:`urva_exudyn.passby_plan.time_segments`.  With
+    ``simulation.track_window_m`` set, the track travels with the vehicle
+    (:func:`urva_exudyn.passby_plan.window_chunks`): the record is solved in
+    chunks, each on the sleepers from ``track_window_m`` behind the trailing
+    wheel to ``track_window_m`` beyond the leading one, the state handed over
+    from chunk to chunk; a sleeper leaves the window only when its dynamic
+    ballast force has decayed below ``track_retire_load_fraction`` of the
+    smallest static wheel load, and the sleepers outside the window are at the
+    unloaded static state of the full track (their force histories are kept
+    for the soil).
+
+    Parameters
+    ----------
+    scenario : urva_exudyn.scenario.Scenario
+        The pass-by to simulate.
+    settings : PassBySettings, optional
+        Replaces ``scenario.simulation``.
+    solution_file : str or Path, optional
+        Exudyn solution file to write (not written with a track window: the
+        system changes from chunk to chunk; ``info["solution_file"]`` says so).
+    profile : RailProfile, optional
+        Replaces the scenario's rail-head geometry (:mod:`urva_exudyn.rail_profile`).
+    wheel_geometry : dict, optional
+        Contact-body name -> wheel object (e.g. a ``FlattedWheel``) for non-circular wheels.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    PassBy
+        The record on the fine time grid (SI units).
+
+    Raises
+    ------
+    InputError
+        When the scenario cannot be simulated as set (time step, track too short).
+    SolverError
+        When the static or the dynamic solve does not converge.
     """
-    pm = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry)
-    mbs, contact, model, track = pm.mbs, pm.contact, pm.track_model, pm.geometry.track
-    settings = pm.settings
+    import exudyn as exu
+    settings = settings or scenario.simulation
+    geometry, vehicle, _, _ = _plan_of(scenario, settings, profile, wheel_geometry)
+    full_track = geometry.track
+    wheel_x = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
+    chunks = window_chunks(geometry, wheel_x, scenario.conditions.speed_m_s, settings)
+    windowed = chunks is not None
+    unloaded = _unloaded_track_state(full_track) if windowed else None
+    first_window = None if not windowed else (chunks[0].track, chunks[0].start_s, chunks[0].end_s,
+                                              _end_loads(chunks[0].track, unloaded, None, None))
+    pm = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
+                      window=first_window)
     started = time.process_time()
     solve_static(pm)
+    contact = pm.contact
     wheels = contact.wheels
     static_loads = {w.name: f for w, f in zip(wheels, contact.force)}
-    static_ballast = sum(_connector_force(mbs, b) for b in model.ballast_connectors if b is not None)
 
     segments = time_segments(pm)
+    pieces_of = _chunk_segments(segments, chunks) if windowed else [segments]
     n_fine = max(1, int(math.ceil(pm.geometry.end_time_s / settings.time_step_s - 1e-9)))
     bar = _progress(sum(segment_steps(seg) for seg in segments), progress)
-    contact_t, contact_values = [0.0], [[list(contact.force), list(contact.penetration), list(contact.rail_deflection)]]
-    rail_frames = _RailSampler(mbs, model.rail_vertical_index, model.rail_slope_index, settings.solution_period_s,
-                               settings.time_step_s)
-
-    def post_step(mbs_, t):
-        contact_t.append(t)
-        contact_values.append([list(contact.force), list(contact.penetration), list(contact.rail_deflection)])
-        rail_frames.sample(t)
-        if bar is not None and len(contact_t) % 500 == 0:
-            bar.update(500)
-        return True
-
-    mbs.SetPostStepUserFunction(post_step)
-    import exudyn as exu
-    pieces = []
+    recording = _Recording(pm, full_track, unloaded, settings, bar)
+    if windowed:
+        solution_file = None
     # one binary solution file per segment, joined at the end (Exudyn 1.13.6 overwrites a binary file on append)
-    parts = [None] * len(segments) if not solution_file else \
-        [str(solution_file)] if len(segments) == 1 else [f"{solution_file}.part{k}" for k in range(len(segments))]
+    n_solves = sum(len(p) for p in pieces_of)
+    parts = [None] * n_solves if not solution_file else \
+        [str(solution_file)] if n_solves == 1 else [f"{solution_file}.part{k}" for k in range(n_solves)]
+    retired = {"checked": 0, "kept": 0}
+    h = settings.time_step_s
     try:
-        for k, (t0, t1, h) in enumerate(segments):
-            rail_frames.segment(t0, t1)
-            run_settings = dynamic_settings(t1, h, start_time_s=t0, spectral_radius=settings.spectral_radius,
-                                            solution_file=parts[k], solution_period_s=settings.solution_period_s)
-            with _solver_banner_off():
-                mbs.SolveDynamic(run_settings, updateInitialValues=True)
-            pieces.append(_read_segment(mbs, pm))
+        k = 0
+        for c, chunk_segments in enumerate(pieces_of):
+            if c > 0:
+                pm = _hand_over(pm, scenario, settings, profile, wheel_geometry, chunks, c, unloaded, retired)
+                recording.attach(pm)
+            for t0, t1, h in chunk_segments:
+                recording.segment(t0, t1)
+                run_settings = dynamic_settings(t1, h, start_time_s=t0, spectral_radius=settings.spectral_radius,
+                                                solution_file=parts[k], solution_period_s=settings.solution_period_s)
+                with _solver_banner_off():
+                    pm.mbs.SolveDynamic(run_settings, updateInitialValues=True)
+                recording.read(pm)
+                k += 1
         if len(parts) > 1 and solution_file:
             join_solution_files(parts, solution_file)
     except (exu.SolverError, exu.ModelError) as exc:
@@ -260,7 +345,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                     "(0: the fine step throughout)")
         else:
             step = f"there the step was simulation.time_step_s = {h:g} s: set a smaller one"
-        raise SolverError("the generalized-alpha solver did not converge", time_reached_s=contact_t[-1],
+        raise SolverError("the generalized-alpha solver did not converge", time_reached_s=recording.contact_t[-1],
                           advice=f"{step}, or check the parameters for a near-zero or an extreme "
                                  "stiffness") from None
     finally:
@@ -270,7 +355,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
             for part in parts:
                 Path(part).unlink(missing_ok=True)
     cpu = time.process_time() - started
-    lost_at = contact_lost_in_coarse_steps(segments, settings.time_step_s, contact_t, contact_values)
+    lost_at = contact_lost_in_coarse_steps(segments, settings.time_step_s, recording.contact_t,
+                                           recording.contact_values)
     if lost_at is not None:   # a landing is an impact: solve again with the fine step throughout
         fine = simulate(scenario, settings=dataclasses.replace(settings, coarse_time_step_s=None),
                         solution_file=solution_file, profile=profile, wheel_geometry=wheel_geometry,
@@ -280,60 +366,266 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         return dataclasses.replace(fine, cpu_time_s=fine.cpu_time_s + cpu)
 
     time_s = np.arange(n_fine + 1) * settings.time_step_s
+    pieces = recording.pieces
     bodies = uniform_bodies(pieces, time_s)
     sleeper_force = uniform_samples(np.concatenate([p["time"] for p in pieces]),
-                             np.concatenate([p["sleepers"] for p in pieces], axis=1), time_s)
-    values = np.array(contact_values)  # (n_recorded, 3, n_wheels)
-    record = uniform_samples(np.array(contact_t), np.moveaxis(values, 0, -1), time_s)
+                                    np.concatenate([p["sleepers"] for p in pieces], axis=1), time_s)
+    values = np.array(recording.contact_values)  # (n_recorded, 3, n_wheels)
+    record = uniform_samples(np.array(recording.contact_t), np.moveaxis(values, 0, -1), time_s)
     record[0] = np.maximum(record[0], 0.0)   # a spline through coarse samples can dip below zero force
     records = tuple(WheelRecord(name=w.name, x_start_m=w.x_start_m, hertz_constant=w.hertz_constant,
                                 static_load_n=static_loads[w.name], force_n=record[0, k], penetration_m=record[1, k],
                                 rail_deflection_m=record[2, k])
                     for k, w in enumerate(wheels))
     gravity = GRAVITY_M_S2
+    track = full_track
+    rail = recording.rail_history()
     weight = (pm.vehicle.weight_n(gravity) + track.rail.mass_per_length_kg_m * (track.rail_end_m - track.rail_start_m)
               * gravity + sum(s.sleeper_mass_kg for s in track.present) * gravity)
+    info = {"contact_calls": recording.contact_calls, "steps": sum(segment_steps(seg) for seg in segments),
+            "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
+            "coordinates": recording.coordinates, **_track_model_note(track, settings)}
+    if windowed:
+        info["track_window"] = {"track_window_m": settings.track_window_m, "chunks": len(chunks),
+                                "largest_window_sleepers": max(len(ch.track.supports) for ch in chunks),
+                                "sleepers_checked_for_retirement": retired["checked"],
+                                "sleepers_kept_longer": retired["kept"]}
+        info["solution_file"] = "not written: the track window changes the system from chunk to chunk"
     return PassBy(time_s=time_s, speed_m_s=pm.speed_m_s, bodies=bodies, wheels=records,
                   sleeper_x_m=track.positions_m, sleeper_force_n=sleeper_force, track=track,
-                  static_wheel_loads_n=static_loads, static_ballast_force_n=-static_ballast, weight_n=weight,
-                  step_position_m=pm.step_position_m, phases_m=pm.phases_m, hertz_source=pm.hertz_source,
-                  time_step_s=settings.time_step_s, cpu_time_s=cpu,
-                  solution_file=str(solution_file) if solution_file else None,
-                  info={"contact_calls": contact.calls, "steps": sum(segment_steps(seg) for seg in segments),
-                        "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
-                        "coordinates": mbs.systemData.ODE2Size(),
-                        **_track_model_note(track, settings)},
-                  rail=RailHistory(time_s=np.array(rail_frames.time_s), node_x_m=model.node_x_m.copy(),
-                                   deflection_m=np.array(rail_frames.deflection_m), slope=np.array(rail_frames.slope)))
+                  static_wheel_loads_n=static_loads, static_ballast_force_n=float(sleeper_force[:, 0].sum()),
+                  weight_n=weight, step_position_m=pm.step_position_m, phases_m=pm.phases_m,
+                  hertz_source=pm.hertz_source, time_step_s=settings.time_step_s, cpu_time_s=cpu,
+                  solution_file=str(solution_file) if solution_file else None, info=info,
+                  rail=rail)
 
 
-class _RailSampler:
-    """Rail node deflections at the frames of the solution file (bounded memory: one frame per period).
+class _Recording:
+    """What a pass-by records while it runs, over one model or a chain of track windows.
 
-    Exudyn writes a segment's start, every ``period_s`` after it, and its end;
-    the sampler records the states at the same times (the static state at t = 0).
+    Contact values every step; sensor data per segment, the sleeper forces put
+    on the full track's sleepers (those outside a window at their unloaded
+    static force); rail node deflections at the solution period (bounded
+    memory), the nodes outside a window at their unloaded static state.
     """
 
-    def __init__(self, mbs, vertical_index: np.ndarray, slope_index: np.ndarray, period_s: float,
-                 time_step_s: float):
-        self.mbs, self.index, self.slope_index, self.period_s = mbs, vertical_index, slope_index, period_s
-        self.tolerance_s = 0.25 * min(time_step_s, period_s)
+    def __init__(self, pm: "PassByModel", full_track: Track, unloaded: dict | None, settings: PassBySettings, bar):
+        self.full_track, self.unloaded, self.bar = full_track, unloaded, bar
+        self.period_s, self.tolerance_s = settings.solution_period_s, 0.25 * min(settings.time_step_s,
+                                                                                settings.solution_period_s)
+        self.node_x_m = pm.track_model.node_x_m.copy() if unloaded is None else unloaded["node_x_m"]
+        n_nodes = len(self.node_x_m)
+        self.base_deflection = np.zeros(n_nodes) if unloaded is None else unloaded["deflection_m"]
+        self.base_slope = np.zeros(n_nodes) if unloaded is None else unloaded["slope"]
+        self.base_sleeper_force = np.zeros(len(full_track.supports)) if unloaded is None else unloaded["ballast_n"]
+        self.contact_t, self.contact_values = [0.0], []
+        self.pieces, self.time_s, self.deflection_m, self.slope = [], [], [], []
+        self.contact_calls, self.coordinates = 0, 0
         self.start_s, self.next_s, self.end_s = 0.0, 0.0, math.inf
-        self.time_s, self.deflection_m, self.slope = [], [], []
+        self.pm = None
+        self.attach(pm)
+        contact = pm.contact
+        self.contact_values.append([list(contact.force), list(contact.penetration), list(contact.rail_deflection)])
         self.sample(0.0)
 
+    def attach(self, pm: "PassByModel") -> None:
+        """Record from ``pm`` from now on (its rail nodes and sleepers placed on the full track's)."""
+        if self.pm is not None:
+            self.contact_calls += self.pm.contact.calls
+        self.pm = pm
+        model = pm.track_model
+        self.coordinates = max(self.coordinates, pm.mbs.systemData.ODE2Size())
+        self.columns = np.searchsorted(self.node_x_m, model.node_x_m - 1e-9)
+        self.first_sleeper = int(np.searchsorted(self.full_track.positions_m, model.track.supports[0].position_m
+                                                 - 1e-9))
+        contact, bar, contact_t, contact_values = pm.contact, self.bar, self.contact_t, self.contact_values
+
+        def post_step(mbs_, t):
+            contact_t.append(t)
+            contact_values.append([list(contact.force), list(contact.penetration), list(contact.rail_deflection)])
+            self.sample(t)
+            if bar is not None and len(contact_t) % 500 == 0:
+                bar.update(500)
+            return True
+
+        pm.mbs.SetPostStepUserFunction(post_step)
+
     def segment(self, start_s: float, end_s: float) -> None:
+        """A segment [start, end] is solved next (the rail frames restart their period at its start)."""
         self.start_s, self.next_s, self.end_s = start_s, start_s + self.period_s, end_s
 
     def sample(self, t: float) -> None:
+        """Record the rail at t if a frame is due (the solution file's frame times)."""
         if t < self.next_s - self.tolerance_s and t < self.end_s - self.tolerance_s:
             return
         self.time_s.append(t)
-        q = np.asarray(self.mbs.systemData.GetODE2Coordinates())
-        self.deflection_m.append(q[self.index])
-        self.slope.append(q[self.slope_index])
+        model = self.pm.track_model
+        q = np.asarray(self.pm.mbs.systemData.GetODE2Coordinates())
+        deflection, slope = self.base_deflection.copy(), self.base_slope.copy()
+        deflection[self.columns] = q[model.rail_vertical_index]
+        slope[self.columns] = q[model.rail_slope_index]
+        self.deflection_m.append(deflection)
+        self.slope.append(slope)
         periods = math.floor((t - self.start_s + self.tolerance_s) / self.period_s) + 1
         self.next_s = self.start_s + periods * self.period_s
+
+    def read(self, pm: "PassByModel") -> None:
+        """Sensor data of the segment just solved (Exudyn keeps only the last solve's stored data)."""
+        piece = _read_segment(pm.mbs, pm)
+        window = piece["sleepers"]
+        if window.shape[0] != len(self.full_track.supports):
+            full = np.repeat(self.base_sleeper_force[:, None], window.shape[1], axis=1)
+            full[self.first_sleeper:self.first_sleeper + window.shape[0]] = window
+            piece["sleepers"] = full
+        self.pieces.append(piece)
+
+    def rail_history(self) -> RailHistory:
+        """The rail frames recorded."""
+        if self.pm is not None:
+            self.contact_calls += self.pm.contact.calls
+            self.pm = None
+        return RailHistory(time_s=np.array(self.time_s), node_x_m=self.node_x_m.copy(),
+                           deflection_m=np.array(self.deflection_m), slope=np.array(self.slope))
+
+
+def _chunk_segments(segments: list, chunks: list) -> list[list]:
+    """The time segments cut at the chunk boundaries: one list of (start, end, step) per chunk."""
+    out = []
+    for chunk in chunks:
+        inside = []
+        for t0, t1, h in segments:
+            lo, hi = max(t0, chunk.start_s), min(t1, chunk.end_s)
+            if hi > lo + 1e-12:
+                inside.append((lo, hi, h))
+        out.append(inside)
+    return out
+
+
+def _unloaded_track_state(track: Track) -> dict:
+    """The static state of ``track`` under its own weight (no vehicle): what a window lays ahead.
+
+    Returns a dict with ``node_x_m``, ``coordinates`` (per node, all its
+    coordinates), ``deflection_m`` and ``slope`` per rail node, and per support
+    ``sleeper_m`` (displacement, up +) and ``ballast_n`` (force on the ground,
+    down +).
+    """
+    import exudyn as exu
+    from .track import build_track, new_system
+    _, mbs = new_system()
+    model = build_track(mbs, track, gravity_m_s2=GRAVITY_M_S2)
+    mbs.Assemble()
+    model.read_indices(mbs)
+    settings = _static_settings()
+    with _solver_banner_off():
+        converged = mbs.SolveStatic(settings)
+    if not converged:
+        raise SolverError("the static state of the unloaded track did not converge", time_reached_s=0.0,
+                          advice="check the track for a near-zero or an extreme stiffness")
+    q = np.asarray(mbs.systemData.GetODE2Coordinates())
+    starts = [mbs.GetNodeODE2Index(n) for n in model.rail_nodes]
+    per_node = len(mbs.GetNode(model.rail_nodes[0])["referenceCoordinates"])
+    ballast = np.array([-_connector_force(mbs, b) if b is not None else 0.0 for b in model.ballast_connectors])
+    sleeper = np.array([q[i] if i >= 0 else 0.0 for i in model.sleeper_index])
+    return {"node_x_m": model.node_x_m.copy(), "sleeper_x_m": track.positions_m, "coordinates": np.array([q[s:s + per_node] for s in starts]),
+            "deflection_m": q[model.rail_vertical_index].copy(), "slope": q[model.rail_slope_index].copy(),
+            "sleeper_m": sleeper, "ballast_n": ballast}
+
+
+def _hand_over(pm: "PassByModel", scenario, settings: PassBySettings, profile, wheel_geometry, chunks: list,
+               c: int, unloaded: dict, retired: dict) -> "PassByModel":
+    """The model of chunk c, started from the state in which ``pm`` (chunk c - 1) ended.
+
+    Sleepers behind the new window whose dynamic ballast force (k_b (y - y_0)
+    + c_b v, y_0 the unloaded static displacement) is still above
+    ``track_retire_load_fraction`` of the smallest static wheel load stay in
+    the window, with every sleeper in front of them.
+    """
+    import exudyn as exu
+    chunk = chunks[c]
+    old_model, old_mbs = pm.track_model, pm.mbs
+    q_old = np.asarray(old_mbs.systemData.GetODE2Coordinates())
+    v_old = np.asarray(old_mbs.systemData.GetODE2Coordinates_t())
+    full = unloaded
+    full_x = full["node_x_m"]
+    positions = np.asarray([s.position_m for s in chunk.track.supports])
+    old_track = old_model.track
+    threshold = settings.track_retire_load_fraction * min(pm.rigid_static.loads_n[w.name] for w in pm.contact.wheels)
+    first_new = positions[0]
+    keep_from = None
+    for j, support in enumerate(old_track.supports):
+        if support.position_m >= first_new - 1e-9 or old_model.sleeper_index[j] < 0:
+            continue
+        retired["checked"] += 1
+        i = old_model.sleeper_index[j]
+        y0 = _unloaded_sleeper(full, support.position_m)
+        force = support.k_ballast_n_per_m * (q_old[i] - y0) + support.c_ballast_n_s_per_m * v_old[i]
+        if abs(force) > threshold:
+            keep_from = support.position_m if keep_from is None else min(keep_from, support.position_m)
+    track = chunk.track
+    if keep_from is not None:
+        track = window_track(pm.full_track, keep_from, track.supports[-1].position_m)
+        retired["kept"] += 1
+    new = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
+                       window=(track, chunk.start_s, chunk.end_s, _end_loads(track, unloaded, pm, q_old)))
+    mbs, model = new.mbs, new.track_model
+    q = np.zeros(mbs.systemData.ODE2Size())
+    v = np.zeros_like(q)
+    old_by_x = {round(float(x) * 1e6): n for x, n in zip(old_model.node_x_m, old_model.rail_nodes)}
+    for x, node in zip(model.node_x_m, model.rail_nodes):
+        start = mbs.GetNodeODE2Index(node)
+        old_node = old_by_x.get(round(float(x) * 1e6))
+        if old_node is not None:
+            s = old_mbs.GetNodeODE2Index(old_node)
+            n = len(full["coordinates"][0])
+            q[start:start + n], v[start:start + n] = q_old[s:s + n], v_old[s:s + n]
+        else:
+            row = full["coordinates"][int(np.argmin(np.abs(full_x - x)))]
+            q[start:start + len(row)] = row
+    old_sleepers = {round(s.position_m * 1e6): old_model.sleeper_index[j] for j, s in enumerate(old_track.supports)}
+    for j, s in enumerate(model.track.supports):
+        i = model.sleeper_index[j]
+        if i < 0:
+            continue
+        o = old_sleepers.get(round(s.position_m * 1e6), -1)
+        if o >= 0:
+            q[i], v[i] = q_old[o], v_old[o]
+        else:
+            q[i] = _unloaded_sleeper(full, s.position_m)
+    for name, body in new.handles.bodies.items():
+        s_old = old_mbs.GetNodeODE2Index(pm.handles.bodies[name].node)
+        s_new = mbs.GetNodeODE2Index(body.node)
+        n = len(mbs.GetNode(body.node)["referenceCoordinates"])
+        q[s_new:s_new + n], v[s_new:s_new + n] = q_old[s_old:s_old + n], v_old[s_old:s_old + n]
+    for configuration in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+        mbs.systemData.SetODE2Coordinates(q, configuration)
+        mbs.systemData.SetODE2Coordinates_t(v, configuration)
+    # the solver's initial accelerations see the force objects as they are: fill them with the contact forces
+    new.contact.pre_newton(mbs, chunk.start_s, 0, 0)
+    new.contact.calls = 0
+    return new
+
+
+def _unloaded_sleeper(unloaded: dict, x_m: float) -> float:
+    """Unloaded static displacement (m, up +) of the sleeper at x."""
+    return float(unloaded["sleeper_m"][int(np.argmin(np.abs(unloaded["sleeper_x_m"] - x_m)))])
+
+
+def _centre_path_table(profile, wheel, x_start_m: float, x_end_m: float, part_m: tuple[float, float],
+                       resolution_m: float):
+    """The wheel-centre path over ``part_m`` of a wheel's travel [x_start, x_end], on the grid of the whole travel.
+
+    A window's chunk tabulates only its part of the travel; on the whole
+    travel's grid its samples are those the full-track solve interpolates.
+    """
+    from .wheel import tabulate_centre_path
+    x0, x1 = x_start_m - 0.01, x_end_m + 0.01
+    n = int(math.ceil((x1 - x0) / resolution_m - 1e-9)) + 1
+    dx = (x1 - x0) / (n - 1)
+    i_from = max(0, int(math.floor((part_m[0] - 0.01 - x0) / dx)))
+    i_to = min(n - 1, int(math.ceil((part_m[1] + 0.01 - x0) / dx)))
+    if i_from == 0 and i_to == n - 1:
+        return tabulate_centre_path(profile, wheel, x0, x1, resolution_m)
+    return tabulate_centre_path(profile, wheel, x0 + i_from * dx, x0 + i_to * dx, dx * (1 + 1e-12))
 
 
 def _read_segment(mbs, pm: "PassByModel") -> dict:
@@ -406,17 +698,7 @@ def solve_static(pm: PassByModel) -> None:
         rail = np.interp(wheel.x_start_m, x, deflection) + wheel.centre_path.value(wheel.x_start_m)
         q0[wheel.vertical_index] = rail - (rigid.loads_n[wheel.name] / wheel.hertz_constant) ** (2 / 3)
     mbs.systemData.SetODE2Coordinates(q0, exu.ConfigurationType.Initial)
-    settings = exu.SimulationSettings()
-    settings.staticSolver.newton.relativeTolerance = 1e-9
-    settings.staticSolver.newton.absoluteTolerance = 1e-3   # N: round-off with 1e9 N/m stiffnesses is ~1e-5 N
-    settings.staticSolver.newton.maxIterations = 50
-    settings.staticSolver.adaptiveStep = False
-    settings.staticSolver.numberOfLoadSteps = 1
-    settings.staticSolver.useLoadFactor = False
-    settings.staticSolver.verboseMode = 0
-    settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    settings.solution.file.write = False
-    settings.solution.sensors.writePeriod = 1e9
+    settings = _static_settings()
     contact.static = True
     try:
         with _solver_banner_off():
@@ -433,6 +715,23 @@ def solve_static(pm: PassByModel) -> None:
     zeros = np.zeros_like(q_static)
     mbs.systemData.SetODE2Coordinates_t(zeros, exu.ConfigurationType.Initial)
     mbs.systemData.SetODE2Coordinates_tt(zeros, exu.ConfigurationType.Initial)
+
+
+def _static_settings():
+    """Exudyn settings of a static solve: Newton to 1e-3 N (round-off with 1e9 N/m stiffnesses is ~1e-5 N)."""
+    import exudyn as exu
+    settings = exu.SimulationSettings()
+    settings.staticSolver.newton.relativeTolerance = 1e-9
+    settings.staticSolver.newton.absoluteTolerance = 1e-3
+    settings.staticSolver.newton.maxIterations = 50
+    settings.staticSolver.adaptiveStep = False
+    settings.staticSolver.numberOfLoadSteps = 1
+    settings.staticSolver.useLoadFactor = False
+    settings.staticSolver.verboseMode = 0
+    settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    settings.solution.file.write = False
+    settings.solution.sensors.writePeriod = 1e9
+    return settings
 
 
 #: an estimated static rail deflection beyond this (m) means supports far too soft to carry the vehicle
@@ -479,3 +778,46 @@ def _progress(total: int, enabled: bool):
         return None
     from tqdm import tqdm
     return tqdm(total=total, desc="pass-by", unit="step", leave=False)
+
+
+def _end_loads(track: Track, unloaded: dict, pm: "PassByModel | None", q_old) -> dict:
+    """Constant loads on the end nodes of a window's rail: the forces of the rail beyond them.
+
+    At each end the missing element (the full track's next one out) acts on
+    the end node with :func:`urva_exudyn.track.element_end_forces` of its
+    coordinates: those of the previous window where it had them (the rail it
+    drops behind the vehicle), else the unloaded static state (the rail ahead).
+    Returns {end node x (m): (force on y in N, on y' in N m)}.
+    """
+    from .track import element_end_forces
+    node_x = track.node_positions_m()
+    full_x = unloaded["node_x_m"]
+    old = {}
+    if pm is not None:
+        old = {round(float(x) * 1e6): i for x, i in zip(pm.track_model.node_x_m, pm.track_model.rail_vertical_index)}
+    loads = {}
+    for end, outward in ((node_x[0], -1), (node_x[-1], 1)):
+        j = int(np.argmin(np.abs(full_x - end)))
+        k = j + outward
+        if not 0 <= k < len(full_x):
+            continue
+        def coordinates(i):
+            index = old.get(round(float(full_x[i]) * 1e6))
+            if index is not None:
+                return [q_old[index], q_old[index + 2]]      # y, y' (ANCF: coordinates 1 and 3)
+            row = unloaded["coordinates"][i]
+            return [row[1], row[3]]
+        a, b = (k, j) if outward < 0 else (j, k)
+        forces = element_end_forces(track.rail, full_x[b] - full_x[a], coordinates(a) + coordinates(b))
+        loads[float(end)] = tuple(forces[2:]) if outward < 0 else tuple(forces[:2])
+    return loads
+
+
+def _add_end_loads(mbs, model, end_loads: dict) -> None:
+    """``LoadCoordinate`` on the y and y' of the rail nodes named in ``end_loads`` (see :func:`_end_loads`)."""
+    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate
+    for x, (force, moment) in end_loads.items():
+        node = model.rail_nodes[int(np.argmin(np.abs(model.node_x_m - x)))]
+        for coordinate, value in ((1, force), (3, moment)):
+            marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=coordinate))
+            mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=float(value)))

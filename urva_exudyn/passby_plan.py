@@ -19,7 +19,8 @@ from .tomlio import Table
 from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
 
 __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
-           "time_segments", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps"]
+           "time_segments", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps", "WindowChunk",
+           "window_chunks", "window_track"]
 
 
 # ---------------------------------------------------------------------------
@@ -47,12 +48,15 @@ class PassBySettings:
     solution_period_s: float = 5e-4        # Exudyn solution file and rail history: one frame every ... s
     view_deflection_scale: float = 100.0   # viewer and VTK export: vertical displacements drawn x this
     loss_factor_frequency_hz: float = DEFAULT_LOSS_FACTOR_FREQUENCY_HZ  # loss factors -> viscous dampers here
+    track_window_m: float | None = None    # a track window this far behind and ahead of the wheels (None: full track)
+    track_retire_load_fraction: float = 1e-3  # a sleeper leaves the window below this x the smallest wheel load
 
 
 def passby_settings_from_table(table: Table) -> PassBySettings:
     d = PassBySettings()
     duration = table.raw("duration_s", None)
     coarse = table.raw("coarse_time_step_s", d.coarse_time_step_s)
+    window = table.raw("track_window_m", None)
     settings = PassBySettings(
         time_step_s=table.positive("time_step_s", d.time_step_s),
         coarse_time_step_s=None if coarse is None or coarse == 0 else table.positive("coarse_time_step_s", coarse),
@@ -71,6 +75,8 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
         solution_period_s=table.positive("solution_period_s", d.solution_period_s),
         view_deflection_scale=table.positive("view_deflection_scale", d.view_deflection_scale),
         loss_factor_frequency_hz=table.positive("loss_factor_frequency_hz", d.loss_factor_frequency_hz),
+        track_window_m=None if window is None or window == 0 else table.positive("track_window_m"),
+        track_retire_load_fraction=table.positive("track_retire_load_fraction", d.track_retire_load_fraction),
     )
     table.finish()
     return settings
@@ -230,3 +236,98 @@ def check_time_step(time_step_s: float, contact_duration_s: float | None) -> Non
                          f"{contact_duration_s * 1e3:.3g} ms, and a time step of at most a twentieth of that "
                          f"({limit:.3g} s) is needed; set simulation.time_step_s <= {limit:.3g}",
                          field="simulation.time_step_s", value=time_step_s)
+
+
+# ---------------------------------------------------------------------------
+# A track window that travels with the vehicle
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class WindowChunk:
+    """One chunk of a windowed pass-by: a time interval and the sleepers it is solved on.
+
+    Attributes
+    ----------
+    start_s, end_s : float
+        The chunk's time interval, in s.
+    track : Track
+        The sleepers of the window (a contiguous part of the full track's).
+    """
+
+    start_s: float
+    end_s: float
+    track: Track
+
+
+def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_m_s: float,
+                  settings: PassBySettings) -> list[WindowChunk] | None:
+    """Cut a pass-by into chunks solved on a track window that travels with the vehicle.
+
+    In each chunk the wheels travel half the window length
+    ``settings.track_window_m`` = W (at least one sleeper bay); its track holds
+    the full track's sleepers from W behind the trailing wheel at the chunk's
+    start to W beyond the leading wheel at its end (at least
+    ``end_margin_m``).  Chunk boundaries lie on the coarse time grid, so the
+    fine/coarse segments of :func:`time_segments` are cut, not shifted.
+
+    Parameters
+    ----------
+    geometry : PassByGeometry
+        The full pass-by (its track and record length).
+    wheel_x_start_m : list of float
+        Every contact wheel's centre at t = 0, in m.
+    speed_m_s : float
+        Vehicle speed, in m/s.
+    settings : PassBySettings
+        ``track_window_m``, ``end_margin_m``, the time steps.
+
+    Returns
+    -------
+    list of WindowChunk or None
+        None without a window (``track_window_m`` None), at rest, or when one
+        window would cover the whole track anyway.
+    """
+    w = settings.track_window_m
+    if w is None or speed_m_s <= 0:
+        return None
+    track = geometry.track
+    reach = max(w, settings.end_margin_m)
+    trail, lead = min(wheel_x_start_m), max(wheel_x_start_m)
+    coarse = settings.coarse_time_step_s
+    ratio = max(1, int(round(coarse / settings.time_step_s))) if coarse else 1
+    grid = ratio * settings.time_step_s
+    end = math.ceil(geometry.end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
+    travel_s = max(0.5 * w, track.nominal_spacing_m) / speed_m_s
+    step_s = max(grid, round(travel_s / grid) * grid)
+    chunks, t = [], 0.0
+    while t < end - 1e-12:
+        t1 = min(t + step_s, end)
+        if end - t1 < 0.5 * step_s:
+            t1 = end
+        part = window_track(track, trail + speed_m_s * t - reach, lead + speed_m_s * t1 + reach)
+        chunks.append(WindowChunk(t, t1, part))
+        t = t1
+    if len(chunks) == 1 or all(len(c.track.supports) == len(track.supports) for c in chunks):
+        return None
+    return chunks
+
+
+def window_track(track: Track, x_from_m: float, x_to_m: float) -> Track:
+    """The part of ``track`` whose sleepers lie in [x_from, x_to] (the rail its overhang beyond them).
+
+    Parameters
+    ----------
+    track : Track
+        The full track.
+    x_from_m, x_to_m : float
+        The window, in m.
+
+    Returns
+    -------
+    Track
+        The sleepers in the window, with their properties (at least two).
+    """
+    x = track.positions_m
+    first = int(np.clip(np.searchsorted(x, x_from_m - 1e-9), 0, len(x) - 2))
+    last = int(np.clip(np.searchsorted(x, x_to_m + 1e-9) - 1, first + 1, len(x) - 1))
+    return dataclasses.replace(track, supports=tuple(track.supports[first:last + 1]))

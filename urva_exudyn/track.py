@@ -35,7 +35,7 @@ from .track_data import (DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, GRAVITY_M_S2, RAIL_TH
 __all__ = [  # the track as data, re-exported, and its Exudyn build
     "DEFAULT_LOSS_FACTOR_FREQUENCY_HZ", "GRAVITY_M_S2", "RAIL_THEORIES", "SUPPORT_FIELDS", "Rail", "Support", "Track",
     "load_track", "track_from_table", "RailInterpolation", "hermite_shape", "lagrange_shape", "TrackModel",
-    "build_track", "LinearisedTrack", "linearised_matrices", "new_system",
+    "build_track", "element_end_forces", "LinearisedTrack", "linearised_matrices", "new_system",
 ]
 
 #: drawing (Exudyn graphics only): the rail is a band this high centred on its axis (y = 0), its head at
@@ -235,6 +235,43 @@ class TrackModel:
         :meth:`RailInterpolation.entries` ([y_a, y'_a, y_b, y'_b] for ANCF)."""
         element = self.element_of(x_m)
         return element, np.array(self.interpolation.weights(element, x_m))
+
+
+def element_end_forces(rail, length_m: float, coordinates, gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """Forces that an Euler-Bernoulli rail element exerts on its two end nodes (linear beam theory).
+
+    The element's vertical coordinates (y_a, y'_a, y_b, y'_b) (m and slope)
+    give the nodal forces -K_e q_e of the cubic Hermite element, K_e = EI/L^3
+    [[12, 6L, -12, 6L], [6L, 4L^2, -6L, 2L^2], [-12, -6L, 12, -6L],
+    [6L, 2L^2, -6L, 4L^2]], plus the consistent load of its weight
+    (-wL/2, -wL^2/12, -wL/2, +wL^2/12), w = rho A g.  A track window puts the
+    part on the end node as a constant load where it cuts the rail, so the
+    rail it keeps feels the rail it dropped (or not yet laid) as it was.
+
+    Parameters
+    ----------
+    rail : urva_exudyn.track_data.Rail
+        The rail (EI in N m^2, mass per length in kg/m).
+    length_m : float
+        Element length, in m.
+    coordinates : array_like
+        (y_a, y'_a, y_b, y'_b): displacements in m, slopes dimensionless.
+    gravity_m_s2 : float
+        Gravity, in m/s^2.
+
+    Returns
+    -------
+    numpy.ndarray
+        (4,) generalised forces on (y_a, y'_a, y_b, y'_b): N, and N m per unit slope.
+    """
+    L = float(length_m)
+    k = rail.bending_stiffness_n_m2 / L ** 3 * np.array([[12, 6 * L, -12, 6 * L],
+                                                         [6 * L, 4 * L * L, -6 * L, 2 * L * L],
+                                                         [-12, -6 * L, 12, -6 * L],
+                                                         [6 * L, 2 * L * L, -6 * L, 4 * L * L]])
+    w = rail.mass_per_length_kg_m * gravity_m_s2
+    weight = np.array([-w * L / 2, -w * L * L / 12, -w * L / 2, w * L * L / 12])
+    return -k @ np.asarray(coordinates, dtype=float) + weight
 
 
 def _viscous_equivalent(damping: float, loss_factor: float, stiffness: float, frequency_hz: float | None) -> float:
