@@ -119,6 +119,7 @@ class PassByModel:
     localised: bool = True   # the excitation is the step alone: fine steps are needed only around it
     graphics: object = None  # vehicle_build.PassByGraphics: the drawing of bodies and rail head
     full_track: Track | None = None  # the whole pass-by's track (geometry.track is a window of it, or it)
+    end_loads: dict = field(default_factory=dict)  # window: rail end node x -> (force, moment) of the rail beyond
 
 
 def _plan_of(scenario, settings: PassBySettings, profile, wheel_geometry) -> tuple:
@@ -206,8 +207,9 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
     from exudyn.itemInterface import SensorObject
     container, mbs = new_system()
     model = build_track(mbs, track, gravity_m_s2=gravity, loss_factor_frequency_hz=settings.loss_factor_frequency_hz)
-    if window is not None:
-        _add_end_loads(mbs, model, end_loads)
+    if window is None:
+        end_loads = {}
+    _add_end_loads(mbs, model, end_loads)
     handles = build_vehicle(mbs, vehicle, gravity=gravity)
     x_min = geometry.x_reference_start_m + min(offsets) - 1.0
     x_max = geometry.x_reference_start_m + max(offsets) + c.speed_m_s * geometry.end_time_s + 1.0
@@ -242,7 +244,7 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
                        handles=handles, geometry=geometry, settings=settings, rigid_static=rigid, hertz=hertz,
                        hertz_source=hertz_source, phases_m=phases, ballast_sensors=ballast_sensors,
                        body_sensors=body_sensors, speed_m_s=c.speed_m_s, step_position_m=c.step_position_m,
-                       localised=localised, graphics=graphics, full_track=full_track)
+                       localised=localised, graphics=graphics, full_track=full_track, end_loads=end_loads)
 
 
 def simulate(scenario, *, settings: PassBySettings | None = None, solution_file: str | Path | None = None,
@@ -298,7 +300,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     windowed = chunks is not None
     unloaded = _unloaded_track_state(full_track) if windowed else None
     first_window = None if not windowed else (chunks[0].track, chunks[0].start_s, chunks[0].end_s,
-                                              _end_loads(chunks[0].track, unloaded, None, None))
+                                              _end_loads(chunks[0].track, unloaded))
     pm = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
                       window=first_window)
     started = time.process_time()
@@ -566,7 +568,7 @@ def _hand_over(pm: "PassByModel", scenario, settings: PassBySettings, profile, w
         track = window_track(pm.full_track, keep_from, track.supports[-1].position_m)
         retired["kept"] += 1
     new = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
-                       window=(track, chunk.start_s, chunk.end_s, _end_loads(track, unloaded, pm, q_old)))
+                       window=(track, chunk.start_s, chunk.end_s, _end_loads(track, unloaded)))
     mbs, model = new.mbs, new.track_model
     q = np.zeros(mbs.systemData.ODE2Size())
     v = np.zeros_like(q)
@@ -780,36 +782,31 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, desc="pass-by", unit="step", leave=False)
 
 
-def _end_loads(track: Track, unloaded: dict, pm: "PassByModel | None", q_old) -> dict:
+def _end_loads(track: Track, unloaded: dict) -> dict:
     """Constant loads on the end nodes of a window's rail: the forces of the rail beyond them.
 
     At each end the missing element (the full track's next one out) acts on
     the end node with :func:`urva_exudyn.track.element_end_forces` of its
-    coordinates: those of the previous window where it had them (the rail it
-    drops behind the vehicle), else the unloaded static state (the rail ahead).
-    Returns {end node x (m): (force on y in N, on y' in N m)}.
+    coordinates in the unloaded static state: the rail not yet laid ahead, and
+    the rail dropped behind the vehicle once its sleepers have decayed (the
+    small rest of the vehicle's static bowl there is released; loads that
+    followed the cut rail's motion would act as a lagged spring of
+    12 EI / L^3 and destabilise the end).  Returns {end node x (m): (force on
+    y in N, on y' in N m)}.
     """
     from .track import element_end_forces
     node_x = track.node_positions_m()
     full_x = unloaded["node_x_m"]
-    old = {}
-    if pm is not None:
-        old = {round(float(x) * 1e6): i for x, i in zip(pm.track_model.node_x_m, pm.track_model.rail_vertical_index)}
     loads = {}
     for end, outward in ((node_x[0], -1), (node_x[-1], 1)):
         j = int(np.argmin(np.abs(full_x - end)))
         k = j + outward
         if not 0 <= k < len(full_x):
             continue
-        def coordinates(i):
-            index = old.get(round(float(full_x[i]) * 1e6))
-            if index is not None:
-                return [q_old[index], q_old[index + 2]]      # y, y' (ANCF: coordinates 1 and 3)
-            row = unloaded["coordinates"][i]
-            return [row[1], row[3]]
         a, b = (k, j) if outward < 0 else (j, k)
-        forces = element_end_forces(track.rail, full_x[b] - full_x[a], coordinates(a) + coordinates(b))
-        loads[float(end)] = tuple(forces[2:]) if outward < 0 else tuple(forces[:2])
+        rows = unloaded["coordinates"]
+        forces = element_end_forces(track.rail, full_x[b] - full_x[a], [rows[a][1], rows[a][3], rows[b][1], rows[b][3]])
+        loads[float(end)] = tuple(float(f) for f in (forces[2:] if outward < 0 else forces[:2]))
     return loads
 
 

@@ -286,11 +286,20 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
     list of WindowChunk or None
         None without a window (``track_window_m`` None), at rest, or when one
         window would cover the whole track anyway.
+
+    Raises
+    ------
+    InputError
+        For a window on a rail other than the Euler-Bernoulli one.
     """
     w = settings.track_window_m
     if w is None or speed_m_s <= 0:
         return None
     track = geometry.track
+    if track.rail.theory != "euler_bernoulli":
+        raise InputError("works with the Euler-Bernoulli rail only (its cut ends are held by beam-element forces); "
+                         "remove simulation.track_window_m or set [rail] theory = \"euler_bernoulli\"",
+                         field="simulation.track_window_m", value=w)
     reach = max(w, settings.end_margin_m)
     trail, lead = min(wheel_x_start_m), max(wheel_x_start_m)
     coarse = settings.coarse_time_step_s
