@@ -1,83 +1,112 @@
-"""Speed of the reference pass-by: the project's Exudyn solver against a plain numpy baseline.
+"""Speed of the pass-by: the project's Exudyn solver beside a plain numpy baseline, and its cost with the track.
 
-The project's default solve takes fine steps (2e-5 s) only from 2 ms before
-each wheel's encounter with the step to 20 ms after its departure, and 1e-4 s
-elsewhere (``simulation.coarse_time_step_s``); the baseline and the second
-project row take 2e-5 s throughout.  The peaks compared are those of the
-default solve against the baseline.
+Rows, each measured in this process (CPU seconds from the static solve to the
+end of the record, ``PassBy.cpu_time_s``; peak memory of Python allocations,
+numpy arrays included, from ``tracemalloc``; Exudyn's C++ memory is not
+counted):
 
-Reference case: the default scenario (Haeren track, T2000 bogie, 1 mm x 5 mm
-step, 10 m/s, dt = 2e-5 s), about 1 s of travel.  Both solvers run in this
-process, one after the other, ``--repeat`` times; the table gives the median
-CPU seconds per simulated second, their ratio, and the agreement of the peak
-values (they must agree within 0.5 %).
+1. the all-fine reference pass-by (default scenario, 1 mm x 5 mm step,
+   10 m/s, dt = 2e-5 s throughout) for urva-exudyn and for the numpy/scipy
+   generalized-alpha baseline (``baseline_passby.py``), with the agreement of
+   their peaks;
+2. the cost against the track length, 15 to 160 sleepers (longer settle
+   distances), with the default steps, on the full track and with the track
+   window (``simulation.track_window_m = 5``);
+3. the whole tram (3 bogies) at 8.3 m/s with the window.
 
-    python benchmarks/bench_passby.py [--repeat 3]
+    python benchmarks/bench_passby.py [--repeat 1] [--sleepers 15 20 41 80 160] [--skip-full-above 41]
 """
 from __future__ import annotations
 
 import argparse
 import statistics
 import sys
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline_passby import baseline_passby  # noqa: E402
+from passby_cases import REFERENCE_ALL_FINE, SCALING_SETTLE_M, WHOLE_TRAM, WINDOW  # noqa: E402
 
-from urva_exudyn.scenario import load_scenario  # noqa: E402
 from urva_exudyn.passby import simulate  # noqa: E402
+from urva_exudyn.scenario import load_scenario  # noqa: E402
 
-REFERENCE = ["simulation.settle_distance_m=4.0", "simulation.decay_time_s=0.4"]
+
+def measured(function, scenario, repeat: int):
+    """(result of the last run, median CPU s per simulated s, median us per step, peak MiB of the last run)."""
+    rates, per_step = [], []
+    for _ in range(repeat):
+        tracemalloc.start()
+        result = function(scenario)
+        peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
+        tracemalloc.stop()
+        steps = result.info["steps"] if hasattr(result, "info") else len(result.time_s) - 1
+        rates.append(result.cpu_time_s / result.time_s[-1])
+        per_step.append(1e6 * result.cpu_time_s / steps)
+    return result, statistics.median(rates), statistics.median(per_step), peak
+
+
+def row(name, sleepers, steps, rate, per_step, peak, extra="") -> str:
+    return f"| {name} | {sleepers} | {steps} | {rate:.2f} | {per_step:.0f} | {peak:.0f} | {extra} |"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--sleepers", type=int, nargs="*", default=sorted(SCALING_SETTLE_M))
+    parser.add_argument("--skip-full-above", type=int, default=80,
+                        help="solve the full track only up to this many sleepers (the window always)")
+    parser.add_argument("--no-tram", action="store_true")
     args = parser.parse_args()
-    scenario = load_scenario(None, REFERENCE)
-    all_fine = load_scenario(None, REFERENCE + ["simulation.coarse_time_step_s=0"])
-    project, project_fine, baseline = [], [], []
-    for _ in range(args.repeat):
-        passby = simulate(scenario)
-        project.append(passby.cpu_time_s / passby.time_s[-1])
-        fine = simulate(all_fine)
-        project_fine.append(fine.cpu_time_s / fine.time_s[-1])
-        base = baseline_passby(scenario)
-        baseline.append(base.cpu_time_s / base.time_s[-1])
-    ours = statistics.median(project)
-    ours_fine = statistics.median(project_fine)
-    theirs = statistics.median(baseline)
-    peaks = {
-        "motor-wheel acceleration peak (m/s^2)": (np.max(np.abs(passby.bodies["motor_wheel"].acceleration_m_s2)),
-                                                   np.max(np.abs(base.motor_acceleration_m_s2))),
-        "tyre contact force peak (N)": (passby.wheel("tyre").force_n.max(), base.contact_force_n[0].max()),
-        "driving-wheel contact force peak (N)": (passby.wheel("driving_wheel").force_n.max(),
-                                                 base.contact_force_n[1].max()),
-    }
-    print(f"reference pass-by: {passby.time_s[-1]:.3f} s simulated, dt = {passby.time_step_s:g} s, "
-          f"{passby.info['sleepers']} sleepers, {passby.info['coordinates']} Exudyn coordinates, "
-          f"{passby.info['steps']} steps (all-fine: {fine.info['steps']}), median of {args.repeat}; "
-          "CPU time from the static solve to the end of the record, the same span for both solvers")
+    print("| case | sleepers | steps | CPU s per simulated s | us per step | peak MiB | note |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+
+    fine = load_scenario(None, REFERENCE_ALL_FINE)
+    ours, ours_rate, ours_step, ours_peak = measured(simulate, fine, args.repeat)
+    base, base_rate, base_step, base_peak = measured(baseline_passby, fine, args.repeat)
+    print(row("reference, all fine: urva-exudyn", ours.info["sleepers"], ours.info["steps"], ours_rate, ours_step,
+              ours_peak, f"ratio to baseline {ours_rate / base_rate:.2f}"))
+    print(row("reference, all fine: numpy baseline", ours.info["sleepers"], len(base.time_s) - 1, base_rate,
+              base_step, base_peak, "1.00"))
+    worst = max(abs(np.max(np.abs(ours.bodies["motor_wheel"].acceleration_m_s2))
+                    / np.max(np.abs(base.motor_acceleration_m_s2)) - 1),
+                abs(ours.wheel("tyre").force_n.max() / base.contact_force_n[0].max() - 1),
+                abs(ours.wheel("driving_wheel").force_n.max() / base.contact_force_n[1].max() - 1))
+
+    per_step = {}
+    for sleepers in args.sleepers:
+        settle = SCALING_SETTLE_M.get(sleepers)
+        if settle is None:
+            continue
+        case = [f"simulation.settle_distance_m={settle}"]
+        if sleepers <= args.skip_full_above:
+            full, rate, step, peak = measured(simulate, load_scenario(None, case), args.repeat)
+            print(row("default steps, full track", full.info["sleepers"], full.info["steps"], rate, step, peak))
+        win, rate, step, peak = measured(simulate, load_scenario(None, case + WINDOW), args.repeat)
+        window = win.info.get("track_window")
+        note = (f"window: {window['chunks']} chunks, at most {window['largest_window_sleepers']} sleepers"
+                if window else "window covers the whole track")
+        print(row("default steps, track window 5 m", win.info["sleepers"], win.info["steps"], rate, step, peak, note))
+        per_step[sleepers] = step
+
+    if not args.no_tram:
+        tram, rate, step, peak = measured(simulate, load_scenario(None, WHOLE_TRAM + WINDOW), args.repeat)
+        print(row("whole tram, 8.3 m/s, track window 5 m", tram.info["sleepers"], tram.info["steps"], rate, step,
+                  peak, f"{len(tram.wheels)} contact wheels, {tram.time_s[-1]:.2f} s"))
+        tram_rate = rate
     print()
-    print("| solver | CPU s per simulated s | ratio to baseline |")
-    print("| --- | ---: | ---: |")
-    print(f"| urva-exudyn simulate, default (dt 2e-5 s at the impacts, 1e-4 s elsewhere) | {ours:.2f} | "
-          f"{ours / theirs:.2f} |")
-    print(f"| urva-exudyn simulate, dt 2e-5 s throughout | {ours_fine:.2f} | {ours_fine / theirs:.2f} |")
-    print(f"| numpy/scipy generalized-alpha baseline | {theirs:.2f} | 1.00 |")
-    print()
-    print("| peak | urva-exudyn | baseline | difference |")
-    print("| --- | ---: | ---: | ---: |")
-    worst = 0.0
-    for name, (a, b) in peaks.items():
-        diff = a / b - 1
-        worst = max(worst, abs(diff))
-        print(f"| {name} | {a:.5g} | {b:.5g} | {100 * diff:+.3f} % |")
-    print()
-    print(f"peak agreement: {'OK' if worst < 0.005 else 'FAILS'} (worst {100 * worst:.3f} %, limit 0.5 %)")
-    print(f"speed target (urva-exudyn at most as slow as the baseline): {'met' if ours <= theirs else 'NOT met'}")
+    print(f"peaks, urva-exudyn against the baseline (all fine): worst {100 * worst:.3f} % (limit 0.5 %)")
+    print(f"equal steps: urva-exudyn / baseline = {ours_rate / base_rate:.2f} (target <= 0.5: "
+          f"{'met' if ours_rate <= 0.5 * base_rate else 'NOT met'})")
+    if 20 in per_step and 80 in per_step:
+        ratio = per_step[80] / per_step[20]
+        print(f"track window: us per step for 80 sleepers / 20 sleepers = {ratio:.2f} (target <= 1.3: "
+              f"{'met' if ratio <= 1.3 else 'NOT met'})")
+    if not args.no_tram:
+        print(f"whole tram: {tram_rate:.2f} CPU s per simulated s (target <= 10: "
+              f"{'met' if tram_rate <= 10 else 'NOT met'})")
 
 
 if __name__ == "__main__":
