@@ -9,7 +9,7 @@ from urva_exudyn.passby_plan import window_chunks, window_track
 from urva_exudyn.scenario import load_scenario
 from urva_exudyn.track import build_track, element_end_forces, new_system
 
-WINDOW_M = 5.0
+WINDOW_M = 8.0
 
 
 def compare(full, windowed) -> dict:
@@ -78,7 +78,8 @@ def test_window_chunks_cover_the_record_and_the_wheels():
         assert after.start_s == before.end_s
     for chunk in chunks:
         x = chunk.track.positions_m
-        assert x[0] <= min(wheels) + v * chunk.start_s - WINDOW_M + chunk.track.nominal_spacing_m
+        assert x[0] <= max(min(wheels) + v * chunk.start_s - WINDOW_M + chunk.track.nominal_spacing_m,
+                           geometry.track.positions_m[0])
         assert x[-1] >= min(max(wheels) + v * chunk.end_s + WINDOW_M - chunk.track.nominal_spacing_m,
                             geometry.track.positions_m[-1])
     assert max(len(c.track.supports) for c in chunks) < 0.6 * len(geometry.track.supports)
