@@ -52,6 +52,23 @@ def hertz_constant_from_linear_stiffness(static_load_n: float,
     """C_H such that dF/dd = k_lin at F = static_load (the paper's k_Hz = 1e9 N/m).
 
     F = C d^1.5 and k = 1.5 C d^0.5 give d0 = 1.5 F0 / k and C = F0 / d0^1.5.
+
+    Parameters
+    ----------
+    static_load_n : float
+        Static wheel load, in N.
+    linear_stiffness_n_per_m : float
+        Linearised contact stiffness at that load, in N/m.
+
+    Returns
+    -------
+    float
+        C_H, in N/m^1.5.
+
+    Raises
+    ------
+    InputError
+        When a value is not > 0.
     """
     if static_load_n <= 0 or linear_stiffness_n_per_m <= 0:
         raise InputError("static load and linearised stiffness must be > 0", field="hertz",
@@ -69,6 +86,25 @@ def hertz_constant_from_radii(wheel_radius_m: float, rail_crown_radius_m: float 
     R_e = sqrt(R_w R_r), so F = (4/3) E* sqrt(R_e) d^1.5 (Johnson, Contact
     Mechanics, eq. 4.22 with the equivalent-radius approximation; exact for
     R_w = R_r, a few per cent off for the wheel/rail radius ratios of trams).
+
+    Parameters
+    ----------
+    wheel_radius_m, rail_crown_radius_m : float
+        Rolling radius and rail-head crown radius, in m.
+    youngs_modulus_pa : float
+        Young's modulus of steel, in Pa.
+    poisson_ratio : float
+        Poisson's ratio.
+
+    Returns
+    -------
+    float
+        C_H, in N/m^1.5.
+
+    Raises
+    ------
+    InputError
+        When a radius or the modulus is not > 0.
     """
     for name, value in (("wheel_radius_m", wheel_radius_m), ("rail_crown_radius_m", rail_crown_radius_m),
                         ("youngs_modulus_pa", youngs_modulus_pa)):
@@ -79,7 +115,20 @@ def hertz_constant_from_radii(wheel_radius_m: float, rail_crown_radius_m: float 
 
 
 def hertz_force(penetration_m, hertz_constant: float):
-    """F = C_H max(0, d)^1.5, vectorised."""
+    """F = C_H max(0, d)^1.5, vectorised.
+
+    Parameters
+    ----------
+    penetration_m : array_like
+        Interpenetration d, in m (negative: out of contact).
+    hertz_constant : float
+        C_H, in N/m^1.5.
+
+    Returns
+    -------
+    numpy.ndarray
+        Contact force, in N (>= 0).
+    """
     d = np.maximum(np.asarray(penetration_m, dtype=float), 0.0)
     return hertz_constant * d * np.sqrt(d)
 

@@ -63,6 +63,32 @@ def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: 
       1e-5 (relative) and saves 45 % of the residual evaluations;
     * the sparse linear solver; sensors recorded at every step (the default
       write period of 0.01 s misses an impact).
+
+    Parameters
+    ----------
+    end_time_s, time_step_s : float
+        End of the solve and its fixed step, in s.
+    spectral_radius : float
+        Generalized-alpha spectral radius at infinite frequency (0-1).
+    newton_absolute_tolerance : float
+        Newton's absolute residual tolerance, in N.
+    record_every_step : bool
+        Sensors written at every step (else every 0.01 s).
+    solution_file : str, optional
+        Binary Exudyn solution file to write.
+    solution_period_s : float, optional
+        Its write period, in s (None: every step).
+    verbose : int
+        Exudyn's verbose mode.
+    start_time_s : float
+        Start of the solve, in s.
+    append_solution : bool
+        Append to the solution file (no header).
+
+    Returns
+    -------
+    exudyn.SimulationSettings
+        Whole steps of exactly ``time_step_s`` from ``start_time_s``.
     """
     import exudyn as exu
     settings = exu.SimulationSettings()
@@ -665,6 +691,16 @@ def solve_static(pm: PassByModel) -> None:
     estimate with every wheel already in contact: the rail deflection of a beam
     on elastic foundation under the wheel loads, the vehicle on springs of the
     series track + linearised Hertz stiffness.
+
+    Parameters
+    ----------
+    pm : PassByModel
+        The assembled model; its initial coordinates become the static state.
+
+    Raises
+    ------
+    SolverError
+        When Newton fails or the wheel loads do not sum to the vehicle's weight (1e-6).
     """
     import exudyn as exu
     from .vehicle import static_solution

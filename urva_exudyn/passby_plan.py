@@ -53,6 +53,24 @@ class PassBySettings:
 
 
 def passby_settings_from_table(table: Table) -> PassBySettings:
+    """The settings of a pass-by from the scenario's ``[simulation]`` table.
+
+    Parameters
+    ----------
+    table : urva_exudyn.tomlio.Table
+        The scenario's ``[simulation]`` table (unknown keys are refused).
+
+    Returns
+    -------
+    PassBySettings
+        The settings (defaults for keys not given; ``coarse_time_step_s`` or
+        ``track_window_m`` of 0: off).
+
+    Raises
+    ------
+    InputError
+        For a value out of range or an unknown key.
+    """
     d = PassBySettings()
     duration = table.raw("duration_s", None)
     coarse = table.raw("coarse_time_step_s", d.coarse_time_step_s)
@@ -100,6 +118,31 @@ def plan_passby(track: Track, wheel_offsets_m: list[float], speed_m_s: float, st
 
     ``step_reach_m`` = (encounter offset before the step, departure offset after it)
     of the wheel-centre path, e.g. (sqrt(2Rh), l + sqrt(2Rh)) for a step.
+
+    Parameters
+    ----------
+    track : Track
+        The scenario's track.
+    wheel_offsets_m : list of float
+        Contact wheels' x relative to the vehicle reference, in m.
+    speed_m_s : float
+        Vehicle speed, in m/s.
+    step_position_m : float
+        The step's x, in m.
+    step_reach_m : tuple of float
+        (encounter offset, departure offset) of the wheel-centre path, in m.
+    settings : PassBySettings
+        Settle distance, decay time, end margin, track layout.
+
+    Returns
+    -------
+    PassByGeometry
+        Start position, record length, track laid and the contact duration.
+
+    Raises
+    ------
+    InputError
+        When a track used as given is too short or misses the step.
     """
     lead, trail = max(wheel_offsets_m), min(wheel_offsets_m)
     first_contact = step_position_m - step_reach_m[0]
@@ -145,6 +188,18 @@ def lay_track_around(track: Track, x_from: float, x_to: float) -> Track:
     A sleeper of the given track at a grid position keeps its properties
     (per-sleeper overrides stay where they were); new sleepers get the
     track's default support properties.
+
+    Parameters
+    ----------
+    track : Track
+        The track whose grid and properties are used.
+    x_from, x_to : float
+        The stretch to cover, in m.
+
+    Returns
+    -------
+    Track
+        Sleepers at whole multiples of the spacing over the stretch.
     """
     spacing = track.nominal_spacing_m
     first = math.floor((x_from + track.end_overhang_m) / spacing)
@@ -167,6 +222,16 @@ def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
     the fine step is used throughout.
     Segment ends are rounded to whole fine steps, so every segment is a whole
     number of its own steps and the record can be put on the fine grid.
+
+    Parameters
+    ----------
+    pm : urva_exudyn.passby.PassByModel
+        The model (its settings, geometry, step phases, wheels).
+
+    Returns
+    -------
+    list of tuple
+        (start in s, end in s, step in s) per segment, in order.
     """
     s = pm.settings
     end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
@@ -211,6 +276,22 @@ def contact_lost_in_coarse_steps(segments, fine_step_s: float, times_s: list, va
     The coarse step is only valid away from impacts; a wheel in flight lands
     with an impact that the coarse step does not resolve.  ``values`` holds
     (force, penetration, rail deflection) per wheel at each of ``times_s``.
+
+    Parameters
+    ----------
+    segments : list of tuple
+        (start, end, step) in s.
+    fine_step_s : float
+        The fine step, in s.
+    times_s : list of float
+        Recording times, in s.
+    values : list
+        Per time, (force in N, penetration in m, rail deflection in m) per wheel.
+
+    Returns
+    -------
+    float or None
+        The first such time, in s.
     """
     t = np.asarray(times_s)
     off = np.any(np.asarray(values)[:, 1, :] <= 0, axis=1)
@@ -223,11 +304,37 @@ def contact_lost_in_coarse_steps(segments, fine_step_s: float, times_s: list, va
 
 
 def segment_steps(segment) -> int:
+    """The number of steps of a time segment.
+
+    Parameters
+    ----------
+    segment : tuple
+        (start in s, end in s, step in s).
+
+    Returns
+    -------
+    int
+        The number of steps (at least 1).
+    """
     t0, t1, h = segment
     return max(1, int(round((t1 - t0) / h)))
 
 
 def check_time_step(time_step_s: float, contact_duration_s: float | None) -> None:
+    """Refuse a fine step too coarse for the wheel's passage over the discontinuity.
+
+    Parameters
+    ----------
+    time_step_s : float
+        The fine step, in s.
+    contact_duration_s : float or None
+        Time the wheel takes over the discontinuity, in s (None: no check).
+
+    Raises
+    ------
+    InputError
+        When the step exceeds a twentieth of the contact duration.
+    """
     if contact_duration_s is None:
         return
     limit = contact_duration_s / 20

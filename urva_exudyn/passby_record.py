@@ -105,6 +105,20 @@ def uniform_samples(t: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.n
     Samples already on the grid are taken as they are; those of coarse
     segments are interpolated with a cubic spline (the coarse step resolves the
     content there: it is used only away from the impacts).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, in s.
+    values : numpy.ndarray
+        Samples, time on the last axis.
+    grid : numpy.ndarray
+        The uniform times, in s.
+
+    Returns
+    -------
+    numpy.ndarray
+        Values on ``grid``.
     """
     from scipy.interpolate import CubicSpline
     t, keep = np.unique(np.round(t, 12), return_index=True)
@@ -115,6 +129,20 @@ def uniform_samples(t: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.n
 
 
 def uniform_bodies(pieces: list[dict], grid: np.ndarray) -> dict:
+    """Every body's signals of consecutive segments on one uniform time grid (:func:`uniform_samples`).
+
+    Parameters
+    ----------
+    pieces : list of dict
+        Per segment, ``time`` (s) and ``bodies`` (name -> BodySignals).
+    grid : numpy.ndarray
+        The uniform times, in s.
+
+    Returns
+    -------
+    dict
+        Body name -> BodySignals on ``grid``.
+    """
     import dataclasses
     t = np.concatenate([p["time"] for p in pieces])
     out = {}
@@ -135,6 +163,13 @@ def join_solution_files(parts: list[str], target) -> None:
     rows of [index n, n reals: time, coordinates, ...], an index -1 and a
     closing record.  A segment starts with the state its predecessor ended
     with: that repeated row is dropped.
+
+    Parameters
+    ----------
+    parts : list of str
+        The segment files, in order.
+    target : str or Path
+        The joined file.
     """
     blobs = [Path(p).read_bytes() for p in parts]
     index_size, real_size = blobs[0][7], blobs[0][8]
