@@ -22,6 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy.sparse._sparsetools import csr_matvec
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from urva_exudyn.wheel import CircularWheel, step_contact_phases, tabulate_centre_path
 from urva_exudyn.contact import hertz_constant_from_linear_stiffness
@@ -101,41 +104,75 @@ def baseline_passby(scenario, *, body: str = "motor_wheel") -> BaselineResult:
     guess = np.zeros(n_t + n_v)
     for i, (name, dof) in enumerate(vm.dofs):
         guess[n_t + i] = pressed.vertical_m[name] if dof == "vertical" else pressed.pitch_rad[name]
-    q = _static(K, f_ext, wheels, coupling, c.speed_m_s, guess)
-    v = np.zeros_like(q)
-    a = np.zeros_like(q)
+    q_static = _static(K, f_ext, wheels, coupling, c.speed_m_s, guess)
 
-    S = ((1 - am) * c0 * M + (1 - af) * gv0 * D + (1 - af) * K).tocsc()
-    lu = spla.splu(S)
+    # -- the linear part in a banded order (reverse Cuthill-McKee), factorised once (LAPACK dgbtrf)
+    S = ((1 - am) * c0 * M + (1 - af) * gv0 * D + (1 - af) * K).tocsr()
+    order = reverse_cuthill_mckee(S, symmetric_mode=True)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    S = S[order][:, order].tocoo()
+    kl = ku = int(np.max(np.abs(S.row - S.col)))
     n = S.shape[0]
-    # S^-1 e_i for every rail coordinate and every wheel coordinate, once: columns of one dense block
-    needed = np.unique(np.concatenate([linear.rail_dof.ravel(), [w["dof"] for w in wheels]]))
-    position = {int(i): k for k, i in enumerate(needed)}
-    unit = np.zeros((n, len(needed)))
-    unit[needed, np.arange(len(needed))] = 1.0
-    inverse = lu.solve(unit)                                   # (n, m)
-    stacked = sp.hstack([M, D, K]).tocsr()                      # one product for the three histories
-    rail_dof = linear.rail_dof
+    band = np.zeros((2 * kl + ku + 1, n), order="F")
+    band[kl + ku + S.row - S.col, S.col] = S.data
+    lu, pivots, info = dgbtrf(band, kl, ku, overwrite_ab=1)
+    if info != 0:
+        raise RuntimeError(f"baseline: banded factorisation failed (info {info})")
+    # rhs = f_ext - B z, z = [q; v; a] (one sparse product from the three state vectors, no concatenation)
+    b_q = -(1 - am) * c0 * M - (1 - af) * gv0 * D + af * K
+    b_v = -(1 - am) * c1 * M + ((1 - af) * gv1 + af) * D
+    b_a = ((1 - am) * (-c2) + am) * M + (1 - af) * gv2 * D
+    B = sp.hstack([b_q[order][:, order], b_v[order][:, order], b_a[order][:, order]]).tocsr()
+    minus_b = -B.data
+    f_ext_p = np.ascontiguousarray(f_ext[order])
+    z = np.zeros(3 * n)
+    q, v, a = z[:n], z[n:2 * n], z[2 * n:]
+    q[:] = q_static[order]
+    rhs = np.zeros((n, 1), order="F")
+    rhs_flat = rhs[:, 0]
+    push = np.zeros((n, 1), order="F")            # S^-1 of the contact forces
+    push_flat = push[:, 0]
+    scratch = np.zeros(n)
+
+    # -- contact: the rail coordinates of every element (permuted) and S^-1 restricted to the contact coordinates
+    rail = rank[linear.rail_dof]                   # (n_nodes, 2) permuted indices of y, y'
+    element_dofs = [[int(rail[e, 0]), int(rail[e, 1]), int(rail[e + 1, 0]), int(rail[e + 1, 1])]
+                    for e in range(len(node_x) - 1)]
     x_nodes = [float(x) for x in node_x]
     last = len(x_nodes) - 2
     speed = c.speed_m_s
     for w in wheels:
         w["element"] = 0
-        w["col"] = position[w["dof"]]
+        w["pdof"] = int(rank[w["dof"]])
+    needed = sorted({i for dofs in element_dofs for i in dofs} | {w["pdof"] for w in wheels})
+    unit = np.zeros((n, len(needed)), order="F")
+    unit[needed, np.arange(len(needed))] = 1.0
+    inverse, info = dgbtrs(lu, kl, ku, unit, pivots)
+    where = {i: k for k, i in enumerate(needed)}
+    local = inverse[needed, :]                     # S^-1 between contact coordinates
+    coupling_w = np.zeros((len(wheels), 5 * len(wheels)))   # each wheel's d = z - w^T q over its 5 coordinates
+    for k in range(len(wheels)):
+        coupling_w[k, 5 * k + 4] = 1.0
+    heights = np.zeros(len(wheels))
+    blocks = {}
+    start = None
 
     record_t = np.arange(n_steps + 1) * h
     record_a = np.zeros(n_steps + 1)
     record_f = np.zeros((len(wheels), n_steps + 1))
-    motor = n_t + vm.index(body)
-    record_f[:, 0] = [_hertz(w["C"], w["table"].value(w["x0"]) - _cq(coupling(w["x0"]), w["dof"], q)) for w in wheels]
+    motor = int(rank[n_t + vm.index(body)])
+    record_f[:, 0] = [_hertz(w["C"], w["table"].value(w["x0"]) - _cq(coupling(w["x0"]), w["dof"], q_static))
+                      for w in wheels]
+    hertz = [w["C"] for w in wheels]
+    gamma_h, one_gamma_h = gamma * h, (1 - gamma) * h
     for step in range(1, n_steps + 1):
         t_f = (step - af) * h
-        history = np.concatenate([(1 - am) * (-c0 * q - c1 * v - c2 * a) + am * a,
-                                  (1 - af) * (-gv0 * q + gv1 * v + gv2 * a) + af * v, af * q])
-        q_free = lu.solve(f_ext - stacked @ history)
-        q_mid = (1 - af) * q_free + af * q
-        couplings, d_free = [], []
-        for w in wheels:
+        rhs_flat[:] = f_ext_p
+        csr_matvec(n, 3 * n, B.indptr, B.indices, minus_b, z, rhs_flat)
+        dgbtrs(lu, kl, ku, rhs, pivots, overwrite_b=1)          # rhs <- q_free
+        elements = []
+        for k, w in enumerate(wheels):
             x = w["x0"] + speed * t_f
             e = w["element"]
             while e < last and x > x_nodes[e + 1]:
@@ -144,23 +181,40 @@ def baseline_passby(scenario, *, body: str = "motor_wheel") -> BaselineResult:
             length = x_nodes[e + 1] - x_nodes[e]
             xi = (x - x_nodes[e]) / length
             xi2, xi3 = xi * xi, xi * xi * xi
-            weights = np.array([-(1 - 3 * xi2 + 2 * xi3), -length * (xi - 2 * xi2 + xi3),
-                                -(3 * xi2 - 2 * xi3), -length * (xi3 - xi2)])
-            dofs = np.array([rail_dof[e, 0], rail_dof[e, 1], rail_dof[e + 1, 0], rail_dof[e + 1, 1]])
-            cols = [position[int(i)] for i in dofs]
-            column = inverse[:, w["col"]] + inverse[:, cols] @ weights      # S^-1 c_w
-            couplings.append((dofs, weights, column))
-            d_free.append(w["table"].value(x) - (q_mid[w["dof"]] + weights @ q_mid[dofs]))
-        A = [[(1 - af) * (cj[2][wi["dof"]] + ci[1] @ cj[2][ci[0]]) for cj in couplings]
-             for wi, ci in zip(wheels, couplings)]
-        force = _solve_contact_2(d_free, A, [w["C"] for w in wheels])
-        q_new = q_free
-        for f, (_, _, column) in zip(force, couplings):
-            if f:
-                q_new = q_new + f * column
-        a_new = c0 * (q_new - q) - c1 * v - c2 * a
-        v = v + h * ((1 - gamma) * a + gamma * a_new)
-        q, a = q_new, a_new
+            row = coupling_w[k]
+            row[5 * k] = -(1 - 3 * xi2 + 2 * xi3)
+            row[5 * k + 1] = -length * (xi - 2 * xi2 + xi3)
+            row[5 * k + 2] = -(3 * xi2 - 2 * xi3)
+            row[5 * k + 3] = -length * (xi3 - xi2)
+            heights[k] = w["table"].value(x)
+            elements.append(e)
+        key = tuple(elements)
+        block = blocks.get(key)
+        if block is None:   # the wheels entered other elements: their coordinates and S^-1 between them
+            dofs = np.array([i for k, e in enumerate(elements) for i in (*element_dofs[e], wheels[k]["pdof"])])
+            columns = [where[int(i)] for i in dofs]
+            block = blocks[key] = (dofs, (1 - af) * local[np.ix_(columns, columns)])
+        dofs, local_block = block
+        d_free = (heights - coupling_w @ ((1 - af) * rhs_flat[dofs] + af * q[dofs])).tolist()
+        A = (coupling_w @ local_block @ coupling_w.T).tolist()
+        force, start = _solve_contact_2(d_free, A, hertz, start)
+        push_flat[:] = 0.0
+        np.add.at(push_flat, dofs, np.dot(force, coupling_w))
+        dgbtrs(lu, kl, ku, push, pivots, overwrite_b=1)         # push <- S^-1 c F
+        rhs_flat += push_flat                                    # q_new
+        # a_new = c0 (q_new - q) - c1 v - c2 a; v += h ((1 - gamma) a + gamma a_new); q = q_new
+        np.subtract(rhs_flat, q, out=scratch)
+        scratch *= c0
+        np.multiply(v, c1, out=push_flat)
+        scratch -= push_flat
+        np.multiply(a, c2, out=push_flat)
+        scratch -= push_flat                                     # scratch = a_new
+        np.multiply(a, one_gamma_h, out=push_flat)
+        v += push_flat
+        np.multiply(scratch, gamma_h, out=push_flat)
+        v += push_flat
+        a[:] = scratch
+        q[:] = rhs_flat
         record_a[step] = a[motor]
         record_f[:, step] = force
     return BaselineResult(record_t, record_a, record_f, time.process_time() - started)
@@ -175,11 +229,13 @@ def _cq(coupling_xy, wheel_dof, q):
     return q[wheel_dof] + weights @ q[dofs]
 
 
-def _solve_contact_2(d_free, A, C, tol=1e-13):
-    """The same Newton iteration as :func:`_solve_contact`, in plain floats (any number of wheels <= 2)."""
+def _solve_contact_2(d_free, A, C, start=None, tol=1e-13):
+    """The same Newton iteration as :func:`_solve_contact`, in plain floats, from ``start`` (the previous step's
+    penetrations; None: ``d_free``).  Returns (forces, penetrations)."""
     if len(d_free) != 2:
-        return list(_solve_contact(np.array(d_free), np.array(A), np.array(C)))
-    d0, d1 = d_free
+        d = _solve_contact(np.array(d_free), np.array(A), np.array(C))
+        return list(np.array(C) * np.maximum(d, 0.0) ** 1.5), None
+    d0, d1 = d_free if start is None else start
     (a00, a01), (a10, a11) = A
     c0, c1 = C
     for _ in range(50):
@@ -196,7 +252,7 @@ def _solve_contact_2(d_free, A, C, tol=1e-13):
         d0 -= (j11 * r0 - j01 * r1) / det
         d1 -= (j00 * r1 - j10 * r0) / det
     p0, p1 = max(d0, 0.0), max(d1, 0.0)
-    return [c0 * p0 * math.sqrt(p0), c1 * p1 * math.sqrt(p1)]
+    return [c0 * p0 * math.sqrt(p0), c1 * p1 * math.sqrt(p1)], (d0, d1)
 
 
 def _solve_contact(d_free, A, C, tol=1e-14):
@@ -210,8 +266,7 @@ def _solve_contact(d_free, A, C, tol=1e-14):
             break
         J = np.eye(len(d)) + A * (1.5 * C * np.sqrt(pos))[None, :]
         d = d - np.linalg.solve(J, r)
-    pos = np.maximum(d, 0.0)
-    return C * pos * np.sqrt(pos)
+    return d
 
 
 def _static(K, f_ext, wheels, coupling, speed, vehicle_guess):

@@ -1,9 +1,9 @@
 """Speed of the pass-by: the project's Exudyn solver beside a plain numpy baseline, and its cost with the track.
 
-Rows, each measured in this process (CPU seconds from the static solve to the
-end of the record, ``PassBy.cpu_time_s``; peak memory of Python allocations,
-numpy arrays included, from ``tracemalloc``; Exudyn's C++ memory is not
-counted):
+Rows, each timed in this process (CPU seconds from the static solve to the
+end of the record, ``PassBy.cpu_time_s``, median of ``--repeat``); the peak
+memory is that of a separate process running the case once (its peak
+resident set, Exudyn's C++ memory included, less that after the imports):
 
 1. the all-fine reference pass-by (default scenario, 1 mm x 5 mm step,
    10 m/s, dt = 2e-5 s throughout) for urva-exudyn and for the numpy/scipy
@@ -19,9 +19,11 @@ counted):
 from __future__ import annotations
 
 import argparse
+import json
+import resource
 import statistics
+import subprocess
 import sys
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -34,18 +36,31 @@ from urva_exudyn.passby import simulate  # noqa: E402
 from urva_exudyn.scenario import load_scenario  # noqa: E402
 
 
-def measured(function, scenario, repeat: int):
-    """(result of the last run, median CPU s per simulated s, median us per step, peak MiB of the last run)."""
+def measured(function, overrides: list[str], repeat: int):
+    """(result of the last run, median CPU s per simulated s, median us per step, peak MiB (RSS above imports) of a separate run)."""
+    scenario = load_scenario(None, overrides)
     rates, per_step = [], []
     for _ in range(repeat):
-        tracemalloc.start()
         result = function(scenario)
-        peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
-        tracemalloc.stop()
         steps = result.info["steps"] if hasattr(result, "info") else len(result.time_s) - 1
         rates.append(result.cpu_time_s / result.time_s[-1])
         per_step.append(1e6 * result.cpu_time_s / steps)
-    return result, statistics.median(rates), statistics.median(per_step), peak
+    return result, statistics.median(rates), statistics.median(per_step), peak_memory_mib(function, overrides)
+
+
+def peak_memory_mib(function, overrides: list[str]) -> float:
+    """Peak resident memory (MiB) of one run of the case in a child process, above its memory after the imports."""
+    child = subprocess.run([sys.executable, __file__, "--memory-of", function.__name__, json.dumps(overrides)],
+                           capture_output=True, text=True, check=True)
+    return float(child.stdout.strip().splitlines()[-1])
+
+
+def _memory_child(name: str, overrides: list[str]) -> None:
+    function = {"simulate": simulate, "baseline_passby": baseline_passby}[name]
+    scenario = load_scenario(None, overrides)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    function(scenario)
+    print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024)
 
 
 def row(name, sleepers, steps, rate, per_step, peak, extra="") -> str:
@@ -59,13 +74,16 @@ def main() -> None:
     parser.add_argument("--skip-full-above", type=int, default=80,
                         help="solve the full track only up to this many sleepers (the window always)")
     parser.add_argument("--no-tram", action="store_true")
+    parser.add_argument("--memory-of", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    print("| case | sleepers | steps | CPU s per simulated s | us per step | peak MiB | note |")
+    if args.memory_of:
+        _memory_child(args.memory_of[0], json.loads(args.memory_of[1]))
+        return
+    print("| case | sleepers | steps | CPU s per simulated s | us per step | peak MiB (RSS above imports) | note |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
 
-    fine = load_scenario(None, REFERENCE_ALL_FINE)
-    ours, ours_rate, ours_step, ours_peak = measured(simulate, fine, args.repeat)
-    base, base_rate, base_step, base_peak = measured(baseline_passby, fine, args.repeat)
+    ours, ours_rate, ours_step, ours_peak = measured(simulate, REFERENCE_ALL_FINE, args.repeat)
+    base, base_rate, base_step, base_peak = measured(baseline_passby, REFERENCE_ALL_FINE, args.repeat)
     print(row("reference, all fine: urva-exudyn", ours.info["sleepers"], ours.info["steps"], ours_rate, ours_step,
               ours_peak, f"ratio to baseline {ours_rate / base_rate:.2f}"))
     print(row("reference, all fine: numpy baseline", ours.info["sleepers"], len(base.time_s) - 1, base_rate,
@@ -82,9 +100,9 @@ def main() -> None:
             continue
         case = [f"simulation.settle_distance_m={settle}"]
         if sleepers <= args.skip_full_above:
-            full, rate, step, peak = measured(simulate, load_scenario(None, case), args.repeat)
+            full, rate, step, peak = measured(simulate, case, args.repeat)
             print(row("default steps, full track", full.info["sleepers"], full.info["steps"], rate, step, peak))
-        win, rate, step, peak = measured(simulate, load_scenario(None, case + WINDOW), args.repeat)
+        win, rate, step, peak = measured(simulate, case + WINDOW, args.repeat)
         window = win.info.get("track_window")
         note = (f"window: {window['chunks']} chunks, at most {window['largest_window_sleepers']} sleepers"
                 if window else "window covers the whole track")
@@ -92,7 +110,7 @@ def main() -> None:
         per_step[sleepers] = step
 
     if not args.no_tram:
-        tram, rate, step, peak = measured(simulate, load_scenario(None, WHOLE_TRAM + WINDOW), args.repeat)
+        tram, rate, step, peak = measured(simulate, WHOLE_TRAM + WINDOW, args.repeat)
         print(row("whole tram, 8.3 m/s, track window 8 m", tram.info["sleepers"], tram.info["steps"], rate, step,
                   peak, f"{len(tram.wheels)} contact wheels, {tram.time_s[-1]:.2f} s"))
         tram_rate = rate
