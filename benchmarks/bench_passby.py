@@ -11,7 +11,7 @@ resident set, Exudyn's C++ memory included, less that after the imports):
    their peaks;
 2. the cost against the track length, 15 to 160 sleepers (longer settle
    distances), with the default steps, on the full track and with the track
-   window (``simulation.track_window_m = 8``);
+   window (``simulation.track_window_m = 6``);
 3. the whole tram (3 bogies) at 8.3 m/s with the window.
 
     python benchmarks/bench_passby.py [--repeat 1] [--sleepers 15 20 41 80 160] [--skip-full-above 41]
@@ -106,12 +106,12 @@ def main() -> None:
         window = win.info.get("track_window")
         note = (f"window: {window['chunks']} chunks, at most {window['largest_window_sleepers']} sleepers"
                 if window else "window covers the whole track")
-        print(row("default steps, track window 8 m", win.info["sleepers"], win.info["steps"], rate, step, peak, note))
+        print(row("default steps, track window 6 m", win.info["sleepers"], win.info["steps"], rate, step, peak, note))
         per_step[sleepers] = step
 
     if not args.no_tram:
         tram, rate, step, peak = measured(simulate, WHOLE_TRAM + WINDOW, args.repeat)
-        print(row("whole tram, 8.3 m/s, track window 8 m", tram.info["sleepers"], tram.info["steps"], rate, step,
+        print(row("whole tram, 8.3 m/s, track window 6 m", tram.info["sleepers"], tram.info["steps"], rate, step,
                   peak, f"{len(tram.wheels)} contact wheels, {tram.time_s[-1]:.2f} s"))
         tram_rate = rate
     print()

@@ -9,7 +9,7 @@ from urva_exudyn.passby_plan import window_chunks, window_track
 from urva_exudyn.scenario import load_scenario
 from urva_exudyn.track import build_track, element_end_forces, new_system
 
-WINDOW_M = 8.0
+WINDOW_M = 6.0
 
 
 def compare(full, windowed) -> dict:

@@ -27,6 +27,7 @@ import contextlib
 import dataclasses
 import math
 import time
+from types import SimpleNamespace
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -146,6 +147,7 @@ class PassByModel:
     graphics: object = None  # vehicle_build.PassByGraphics: the drawing of bodies and rail head
     full_track: Track | None = None  # the whole pass-by's track (geometry.track is a window of it, or it)
     end_loads: dict = field(default_factory=dict)  # window: rail end node x -> (force, moment) of the rail beyond
+    path_cpu_s: float = 0.0  # CPU s spent tabulating the wheel-centre paths of this model
 
 
 def _plan_of(scenario, settings: PassBySettings, profile, wheel_geometry) -> tuple:
@@ -248,18 +250,21 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
                                                   outputVariableType=exu.OutputVariableType.Force))
                        if b is not None else None for b in model.ballast_connectors]
     body_sensors = add_body_sensors(mbs, handles)
-    graphics = add_passby_graphics(mbs, handles, vehicle, model, profile, x_start_m=geometry.x_reference_start_m,
-                                   speed_m_s=c.speed_m_s, wheel_radius_m=c.wheel_radius_m, x_range_m=(x_min, x_max))
+    graphics = None if window is not None else add_passby_graphics(   # a window's chunks are never drawn
+        mbs, handles, vehicle, model, profile, x_start_m=geometry.x_reference_start_m, speed_m_s=c.speed_m_s,
+        wheel_radius_m=c.wheel_radius_m, x_range_m=(x_min, x_max))
     mbs.Assemble()
     model.read_indices(mbs)
     indices = handles.coordinate_indices(mbs)
 
-    wheels = []
+    wheels, path_cpu_s = [], 0.0
     for body in contacts:
         wheel_shape = (wheel_geometry or {}).get(body.name) or CircularWheel(body.wheel_radius_m or c.wheel_radius_m)
         x0 = geometry.x_reference_start_m + body.x_m
+        tabulating = time.process_time()
         table = _centre_path_table(profile, wheel_shape, x0, x0 + c.speed_m_s * geometry.end_time_s,
                                    travel[body.name], settings.path_resolution_m)
+        path_cpu_s += time.process_time() - tabulating
         wheels.append(ContactWheel(name=body.name, vertical_index=indices[body.name].vertical, x_start_m=x0,
                                    hertz_constant=hertz[body.name], centre_path=table,
                                    elements=contact_elements[body.name]))
@@ -270,7 +275,8 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
                        handles=handles, geometry=geometry, settings=settings, rigid_static=rigid, hertz=hertz,
                        hertz_source=hertz_source, phases_m=phases, ballast_sensors=ballast_sensors,
                        body_sensors=body_sensors, speed_m_s=c.speed_m_s, step_position_m=c.step_position_m,
-                       localised=localised, graphics=graphics, full_track=full_track, end_loads=end_loads)
+                       localised=localised, graphics=graphics, full_track=full_track, end_loads=end_loads,
+                       path_cpu_s=path_cpu_s)
 
 
 def simulate(scenario, *, settings: PassBySettings | None = None, solution_file: str | Path | None = None,
@@ -319,10 +325,15 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     """
     import exudyn as exu
     settings = settings or scenario.simulation
-    geometry, vehicle, _, _ = _plan_of(scenario, settings, profile, wheel_geometry)
+    geometry, vehicle, localised, phases = _plan_of(scenario, settings, profile, wheel_geometry)
     full_track = geometry.track
     wheel_x = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
-    chunks = window_chunks(geometry, wheel_x, scenario.conditions.speed_m_s, settings)
+    speed = scenario.conditions.speed_m_s
+    planned = SimpleNamespace(settings=settings, geometry=geometry, phases_m=phases, speed_m_s=speed,
+                              localised=localised, contact=SimpleNamespace(
+                                  wheels=[SimpleNamespace(x_start_m=x) for x in wheel_x]))   # what time_segments reads
+    fine = [(t0, t1) for t0, t1, h in time_segments(planned) if h <= settings.time_step_s * (1 + 1e-9)]
+    chunks = window_chunks(geometry, wheel_x, speed, settings, fine)
     windowed = chunks is not None
     unloaded = _unloaded_track_state(full_track) if windowed else None
     first_window = None if not windowed else (chunks[0].track, chunks[0].start_s, chunks[0].end_s,
@@ -346,13 +357,14 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     n_solves = sum(len(p) for p in pieces_of)
     parts = [None] * n_solves if not solution_file else \
         [str(solution_file)] if n_solves == 1 else [f"{solution_file}.part{k}" for k in range(n_solves)]
-    retired = {"checked": 0, "kept": 0}
+    retired = {"checked": 0, "kept": 0, "path_cpu_s": 0.0}
     h = settings.time_step_s
     try:
         k = 0
         for c, chunk_segments in enumerate(pieces_of):
             if c > 0:
                 pm = _hand_over(pm, scenario, settings, profile, wheel_geometry, chunks, c, unloaded, retired)
+                retired["path_cpu_s"] += pm.path_cpu_s
                 recording.attach(pm)
             for t0, t1, h in chunk_segments:
                 recording.segment(t0, t1)
@@ -382,7 +394,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         if solution_file and len(parts) > 1:
             for part in parts:
                 Path(part).unlink(missing_ok=True)
-    cpu = time.process_time() - started
+    # the chunks' wheel-centre tables are the full track's table in parts, built before the timed solve there
+    cpu = time.process_time() - started - retired["path_cpu_s"]
     lost_at = contact_lost_in_coarse_steps(segments, settings.time_step_s, recording.contact_t,
                                            recording.contact_values)
     if lost_at is not None:   # a landing is an impact: solve again with the fine step throughout
@@ -417,7 +430,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         info["track_window"] = {"track_window_m": settings.track_window_m, "chunks": len(chunks),
                                 "largest_window_sleepers": max(len(ch.track.supports) for ch in chunks),
                                 "sleepers_checked_for_retirement": retired["checked"],
-                                "sleepers_kept_longer": retired["kept"]}
+                                "sleepers_kept_longer": retired["kept"],
+                                "centre_path_cpu_s": retired["path_cpu_s"]}
         info["solution_file"] = "not written: the track window changes the system from chunk to chunk"
     return PassBy(time_s=time_s, speed_m_s=pm.speed_m_s, bodies=bodies, wheels=records,
                   sleeper_x_m=track.positions_m, sleeper_force_n=sleeper_force, track=track,

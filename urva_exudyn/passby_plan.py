@@ -367,15 +367,17 @@ class WindowChunk:
 
 
 def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_m_s: float,
-                  settings: PassBySettings) -> list[WindowChunk] | None:
+                  settings: PassBySettings, fine_intervals_s: list[tuple[float, float]] = ()
+                  ) -> list[WindowChunk] | None:
     """Cut a pass-by into chunks solved on a track window that travels with the vehicle.
 
     In each chunk the wheels travel half the window length
     ``settings.track_window_m`` = W (at least one sleeper bay); its track holds
     the full track's sleepers from W behind the trailing wheel at the chunk's
     start to W beyond the leading wheel at its end (at least
-    ``end_margin_m``).  Chunk boundaries lie on the coarse time grid, so the
-    fine/coarse segments of :func:`time_segments` are cut, not shifted.
+    ``end_margin_m``).  Chunk boundaries lie on the coarse time grid and
+    outside the fine-step intervals no longer than a chunk (an impact is
+    never split: a boundary that would fall inside one moves to its end).
 
     Parameters
     ----------
@@ -387,6 +389,8 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
         Vehicle speed, in m/s.
     settings : PassBySettings
         ``track_window_m``, ``end_margin_m``, the time steps.
+    fine_intervals_s : list of tuple
+        (start, end) in s of the fine-step segments (:func:`time_segments`).
 
     Returns
     -------
@@ -420,6 +424,9 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
         t1 = min(t + step_s, end)
         if end - t1 < 0.5 * step_s:
             t1 = end
+        for lo, hi in fine_intervals_s:
+            if hi - lo <= step_s and lo + 1e-12 < t1 < hi - 1e-12:
+                t1 = min(hi, end)
         part = window_track(track, trail + speed_m_s * t - reach, lead + speed_m_s * t1 + reach)
         chunks.append(WindowChunk(t, t1, part))
         t = t1
