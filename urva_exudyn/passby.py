@@ -36,7 +36,7 @@ import numpy as np
 from .errors import InputError, SolverError
 from .passby_plan import (PassByGeometry, PassBySettings, check_time_step, contact_lost_in_coarse_steps,
                           lay_track_around, passby_settings_from_table, plan_passby, segment_steps, time_segments,
-                          window_chunks, window_track)
+                          irregularity_ranges, window_chunks, window_track)
 from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
                             uniform_samples)
 from .track import GRAVITY_M_S2, Track
@@ -158,7 +158,6 @@ def _plan_of(scenario, settings: PassBySettings, profile, wheel_geometry) -> tup
     vehicle = with_conditions(scenario.vehicle, tyre_stiffness_n_per_m=c.tyre_stiffness_n_per_m,
                               wheel_radius_m=c.wheel_radius_m) if scenario.vehicle.tyre is not None else \
         with_conditions(scenario.vehicle, wheel_radius_m=c.wheel_radius_m)
-    localised = profile is None and not scenario.irregularities and not wheel_geometry
     contacts = vehicle.contact_bodies
     offsets = [b.x_m for b in contacts]
     radius = max(b.wheel_radius_m or c.wheel_radius_m for b in contacts)
@@ -168,7 +167,13 @@ def _plan_of(scenario, settings: PassBySettings, profile, wheel_geometry) -> tup
     reach = (0.0, 0.0) if phases is None else (c.step_position_m - phases[0], phases[3] - c.step_position_m)
     geometry = plan_passby(scenario.track, offsets, c.speed_m_s, c.step_position_m, reach, settings)
     check_time_step(settings.time_step_s, geometry.contact_duration_s)
-    return geometry, vehicle, localised, phases
+    fine_ranges = None
+    if profile is None and not wheel_geometry:   # a given profile or a non-circular wheel: fine throughout
+        x0 = geometry.x_reference_start_m
+        fine_ranges = irregularity_ranges(scenario.irregularities, radius, x0 + min(offsets),
+                                          x0 + max(offsets) + c.speed_m_s * geometry.end_time_s)
+    geometry = dataclasses.replace(geometry, fine_ranges_m=None if fine_ranges is None else tuple(fine_ranges))
+    return geometry, vehicle, fine_ranges is not None, phases
 
 
 def build_passby(scenario, *, settings: PassBySettings | None = None, profile=None,
@@ -369,6 +374,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
             for t0, t1, h in chunk_segments:
                 recording.segment(t0, t1)
                 run_settings = dynamic_settings(t1, h, start_time_s=t0, spectral_radius=settings.spectral_radius,
+                                                newton_absolute_tolerance=settings.newton_absolute_tolerance_n,
                                                 solution_file=parts[k], solution_period_s=settings.solution_period_s)
                 with _solver_banner_off():
                     pm.mbs.SolveDynamic(run_settings, updateInitialValues=True)

@@ -19,7 +19,7 @@ from .tomlio import Table
 from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
 
 __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
-           "time_segments", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps", "WindowChunk",
+           "time_segments", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps", "WindowChunk",
            "window_chunks", "window_track"]
 
 
@@ -36,6 +36,7 @@ class PassBySettings:
     fine_before_s: float = 0.002           # fine steps from this long before each wheel's encounter ...
     fine_after_s: float = 0.02             # ... to this long after its departure
     spectral_radius: float = 0.8
+    newton_absolute_tolerance_n: float = 1.0   # Newton's residual tolerance (N); see passby.dynamic_settings
     settle_distance_m: float = 1.0         # travel before the leading wheel meets the step
     decay_time_s: float = 0.1              # record after the trailing wheel has left the step
     end_margin_m: float = 2.16             # wheels stay 3 sleeper bays away from the rail ends
@@ -81,6 +82,7 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
         fine_before_s=table.nonnegative("fine_before_s", d.fine_before_s),
         fine_after_s=table.nonnegative("fine_after_s", d.fine_after_s),
         spectral_radius=table.number("spectral_radius", d.spectral_radius, minimum=0.0, maximum=1.0),
+        newton_absolute_tolerance_n=table.positive("newton_absolute_tolerance_n", d.newton_absolute_tolerance_n),
         settle_distance_m=table.nonnegative("settle_distance_m", d.settle_distance_m),
         decay_time_s=table.nonnegative("decay_time_s", d.decay_time_s),
         end_margin_m=table.nonnegative("end_margin_m", d.end_margin_m),
@@ -106,10 +108,28 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
 
 @dataclass(frozen=True)
 class PassByGeometry:
+    """Where a pass-by happens (:func:`plan_passby`).
+
+    Attributes
+    ----------
+    x_reference_start_m : float
+        The vehicle reference point at t = 0, in m.
+    end_time_s : float
+        Record length, in s.
+    track : Track
+        The sleepers laid.
+    contact_duration_s : float or None
+        Time a wheel takes over the step, in s (None: no step).
+    fine_ranges_m : tuple or None
+        Wheel-centre x ranges (m) of the irregularities besides the step
+        (:func:`irregularity_ranges`); None: met everywhere.
+    """
+
     x_reference_start_m: float   # vehicle reference point at t = 0
     end_time_s: float
     track: Track
     contact_duration_s: float | None
+    fine_ranges_m: tuple | None = ()
 
 
 def plan_passby(track: Track, wheel_offsets_m: list[float], speed_m_s: float, step_position_m: float,
@@ -212,7 +232,7 @@ def lay_track_around(track: Track, x_from: float, x_to: float) -> Track:
 
 
 def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
-    """(start, end, step) of the solve: fine steps around each wheel's contact with the step, coarse elsewhere.
+    """(start, end, step) of the solve: fine steps around each wheel's contact with every irregularity, coarse elsewhere.
 
     The fine step (``time_step_s``) covers, for every contact wheel, the time
     from ``fine_before_s`` before its encounter with the step to ``fine_after_s``
@@ -236,15 +256,18 @@ def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
     s = pm.settings
     end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
     coarse = s.coarse_time_step_s
-    if (coarse is None or coarse <= s.time_step_s or pm.phases_m is None or pm.speed_m_s <= 0
-            or not pm.localised):
+    ranges = list(pm.geometry.fine_ranges_m or ())
+    if pm.phases_m is not None:
+        ranges.insert(0, (pm.phases_m[0], pm.phases_m[3]))
+    if coarse is None or coarse <= s.time_step_s or not ranges or pm.speed_m_s <= 0 or not pm.localised:
         return [(0.0, end, s.time_step_s)]
     windows = []
     for wheel in pm.contact.wheels:
-        t_enc = (pm.phases_m[0] - wheel.x_start_m) / pm.speed_m_s - s.fine_before_s
-        t_dep = (pm.phases_m[3] - wheel.x_start_m) / pm.speed_m_s + s.fine_after_s
-        if t_enc < end:
-            windows.append((max(t_enc, 0.0), min(t_dep, end)))
+        for x_lo, x_hi in ranges:
+            t_enc = (x_lo - wheel.x_start_m) / pm.speed_m_s - s.fine_before_s
+            t_dep = (x_hi - wheel.x_start_m) / pm.speed_m_s + s.fine_after_s
+            if t_enc < end and t_dep > 0:
+                windows.append((max(t_enc, 0.0), min(t_dep, end)))
     if not windows:
         return [(0.0, end, coarse if coarse > s.time_step_s else s.time_step_s)]
     windows.sort()
@@ -454,3 +477,45 @@ def window_track(track: Track, x_from_m: float, x_to_m: float) -> Track:
     first = int(np.clip(np.searchsorted(x, x_from_m - 1e-9), 0, len(x) - 2))
     last = int(np.clip(np.searchsorted(x, x_to_m + 1e-9) - 1, first + 1, len(x) - 1))
     return dataclasses.replace(track, supports=tuple(track.supports[first:last + 1]))
+
+
+#: an irregularity with more breakpoints than this per metre of travel (roughness, a sampled profile) is met
+#: everywhere: it gets the fine step throughout
+DENSE_BREAKPOINTS_PER_M = 2.0
+
+
+def irregularity_ranges(profiles, wheel_radius_m: float, x_from_m: float, x_to_m: float
+                        ) -> list[tuple[float, float]] | None:
+    """The wheel-centre x ranges in which a wheel meets a localised rail irregularity (joints, extra steps).
+
+    Around each breakpoint x_b of each profile (its corners and kinks) a
+    circular wheel of radius R touches the feature while its centre is within
+    sqrt(2 R dh) of x_b, dh the profile's peak-to-peak height within 5 cm of
+    x_b (the reach of the step's encounter and departure); 1 mm is added.
+
+    Parameters
+    ----------
+    profiles : sequence of RailProfile
+        The irregularities besides the scenario's step (``scenario.irregularities``).
+    wheel_radius_m : float
+        The largest contact-wheel radius, in m.
+    x_from_m, x_to_m : float
+        The wheel centres' travel, in m.
+
+    Returns
+    -------
+    list of tuple or None
+        (x_lo, x_hi) in m per breakpoint; None when a profile has more than
+        :data:`DENSE_BREAKPOINTS_PER_M` breakpoints per metre of travel (the
+        wheels meet it everywhere: fine steps throughout).
+    """
+    ranges = []
+    for profile in profiles:
+        points = np.unique(np.asarray(profile.breakpoints(x_from_m - 0.1, x_to_m + 0.1), dtype=float))
+        if len(points) > max(4.0, DENSE_BREAKPOINTS_PER_M * (x_to_m - x_from_m)):
+            return None
+        for x in points:
+            heights = np.asarray(profile.height(np.linspace(x - 0.05, x + 0.05, 201)), dtype=float)
+            reach = math.sqrt(2 * wheel_radius_m * float(np.ptp(heights))) + 1e-3
+            ranges.append((float(x) - reach, float(x) + reach))
+    return ranges
