@@ -3,7 +3,7 @@
 Rows, each timed in this process (CPU seconds from the static solve to the
 end of the record, ``PassBy.cpu_time_s``, median of ``--repeat``); the peak
 memory is that of a separate process running the case once (its peak
-resident set, Exudyn's C++ memory included, less that after the imports):
+resident set, Exudyn's C++ memory and the imports included):
 
 1. the all-fine reference pass-by (default scenario, 1 mm x 5 mm step,
    10 m/s, dt = 2e-5 s throughout) for urva-exudyn and for the numpy/scipy
@@ -37,7 +37,7 @@ from urva_exudyn.scenario import load_scenario  # noqa: E402
 
 
 def measured(function, overrides: list[str], repeat: int):
-    """(result of the last run, median CPU s per simulated s, median us per step, peak MiB (RSS above imports) of a separate run)."""
+    """(result of the last run, median CPU s per simulated s, median us per step, peak RSS MiB of a separate run)."""
     scenario = load_scenario(None, overrides)
     rates, per_step = [], []
     for _ in range(repeat):
@@ -49,7 +49,7 @@ def measured(function, overrides: list[str], repeat: int):
 
 
 def peak_memory_mib(function, overrides: list[str]) -> float:
-    """Peak resident memory (MiB) of one run of the case in a child process, above its memory after the imports."""
+    """Peak resident memory (MiB) of a child process that imports the package and runs the case once."""
     child = subprocess.run([sys.executable, __file__, "--memory-of", function.__name__, json.dumps(overrides)],
                            capture_output=True, text=True, check=True)
     return float(child.stdout.strip().splitlines()[-1])
@@ -57,10 +57,8 @@ def peak_memory_mib(function, overrides: list[str]) -> float:
 
 def _memory_child(name: str, overrides: list[str]) -> None:
     function = {"simulate": simulate, "baseline_passby": baseline_passby}[name]
-    scenario = load_scenario(None, overrides)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    function(scenario)
-    print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024)
+    function(load_scenario(None, overrides))
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)   # Linux: KiB
 
 
 def row(name, sleepers, steps, rate, per_step, peak, extra="") -> str:
@@ -79,7 +77,7 @@ def main() -> None:
     if args.memory_of:
         _memory_child(args.memory_of[0], json.loads(args.memory_of[1]))
         return
-    print("| case | sleepers | steps | CPU s per simulated s | us per step | peak MiB (RSS above imports) | note |")
+    print("| case | sleepers | steps | CPU s per simulated s | us per step | peak RSS MiB | note |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
 
     ours, ours_rate, ours_step, ours_peak = measured(simulate, REFERENCE_ALL_FINE, args.repeat)
