@@ -435,8 +435,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     if windowed:
         info["track_window"] = {"track_window_m": settings.track_window_m, "chunks": len(chunks),
                                 "largest_window_sleepers": max(len(ch.track.supports) for ch in chunks),
-                                "sleepers_checked_for_retirement": retired["checked"],
-                                "sleepers_kept_longer": retired["kept"],
+                                "retirement_checks": retired["checked"],
+                                "handovers_that_kept_sleepers": retired["kept"],
                                 "centre_path_cpu_s": retired["path_cpu_s"]}
         info["solution_file"] = "not written: the track window changes the system from chunk to chunk"
     return PassBy(time_s=time_s, speed_m_s=pm.speed_m_s, bodies=bodies, wheels=records,

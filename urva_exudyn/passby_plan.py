@@ -29,7 +29,45 @@ __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "pl
 
 @dataclass(frozen=True)
 class PassBySettings:
-    """How a pass-by is simulated (the scenario's ``[simulation]`` table)."""
+    """How a pass-by is simulated (the scenario's ``[simulation]`` table).
+
+    Attributes
+    ----------
+    time_step_s : float
+        The fine step, in s (at the impacts).
+    coarse_time_step_s : float or None
+        The step away from the impacts, in s (None: the fine step throughout).
+    fine_before_s, fine_after_s : float
+        Fine steps from this long before each wheel meets an irregularity to
+        this long after it left it, in s.
+    spectral_radius : float
+        Generalized-alpha spectral radius (0-1).
+    newton_absolute_tolerance_n : float
+        Newton's residual tolerance, in N.
+    settle_distance_m, decay_time_s, end_margin_m : float
+        Travel before the leading wheel meets the step (m), record after the
+        trailing wheel left it (s), wheels' distance to the rail ends (m).
+    track_layout : str
+        ``"auto"`` (sleepers laid around the step) or ``"as_given"``.
+    duration_s : float or None
+        A fixed record length, in s.
+    hertz, hertz_stiffness_n_per_m, rail_crown_radius_m
+        How C_H is chosen (``"linearised"`` at k_Hz in N/m, or ``"radii"``
+        with the rail crown radius in m).
+    path_resolution_m : float
+        Wheel-centre path table spacing, in m.
+    solution_period_s : float
+        Solution file and rail history period, in s.
+    view_deflection_scale : float
+        Drawing scale of vertical displacements.
+    loss_factor_frequency_hz : float
+        Frequency at which loss factors become viscous dampers, in Hz.
+    track_window_m : float or None
+        Track window behind and ahead of the wheels, in m (None: full track).
+    track_retire_load_fraction : float
+        A sleeper leaves the window once its dynamic ballast force is below
+        this fraction of the smallest static wheel load.
+    """
 
     time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
     coarse_time_step_s: float | None = 1e-4  # away from the impacts (None: time_step_s throughout)

@@ -17,7 +17,22 @@ __all__ = ["WheelRecord", "RailHistory", "PassBy", "uniform_samples", "uniform_b
 
 @dataclass(frozen=True)
 class WheelRecord:
-    """Contact history of one wheel."""
+    """Contact history of one wheel (on the record's time grid).
+
+    Attributes
+    ----------
+    name : str
+        The contact body.
+    x_start_m : float
+        Wheel-centre x at t = 0, in m.
+    hertz_constant : float
+        C_H, in N/m^1.5.
+    static_load_n : float
+        Static wheel load, in N.
+    force_n, penetration_m, rail_deflection_m : numpy.ndarray
+        Contact force (N, >= 0), interpenetration (m, > 0 in contact) and the
+        rail's deflection under the wheel (m, up +).
+    """
 
     name: str
     x_start_m: float
@@ -29,6 +44,7 @@ class WheelRecord:
 
     @property
     def in_contact(self) -> np.ndarray:
+        """True where the wheel touches the rail."""
         return self.penetration_m > 0
 
 
@@ -42,7 +58,17 @@ class RailHistory:
     :func:`urva_exudyn.track.hermite_shape`); frame 0 is the
     static equilibrium.  The frames are the ends of the first time steps at or
     after each multiple of the period, so their times are those of the
-    solution file.
+    solution file.  With a track window, the nodes outside the window are at
+    the unloaded static state of the full track.
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        (n_frames,) frame times, in s.
+    node_x_m : numpy.ndarray
+        (n_nodes,) node positions, in m.
+    deflection_m, slope : numpy.ndarray
+        (n_frames, n_nodes) displacement (m) and slope dy/dx.
     """
 
     time_s: np.ndarray        # (n_frames,)
@@ -53,7 +79,47 @@ class RailHistory:
 
 @dataclass(frozen=True)
 class PassBy:
-    """Everything a pass-by produced (SI units, vertical up, accelerations dynamic)."""
+    """Everything a pass-by produced (SI units, vertical up, accelerations dynamic).
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        The record's time grid (the fine step), in s.
+    speed_m_s : float
+        Vehicle speed, in m/s.
+    bodies : dict
+        Body name -> ``urva_exudyn.vehicle_build.BodySignals`` (m/s^2, m/s, m).
+    wheels : tuple of WheelRecord
+        The contact wheels.
+    sleeper_x_m : numpy.ndarray
+        (n_sleepers,) sleeper positions of the full track, in m.
+    sleeper_force_n : numpy.ndarray
+        (n_sleepers, n_t) force on the ground, in N, positive downward.
+    track : Track
+        The full track.
+    static_wheel_loads_n : dict
+        Wheel name -> static load, in N.
+    static_ballast_force_n : float
+        Sum of the static ballast forces, in N.
+    weight_n : float
+        Vehicle + rail + sleepers, in N.
+    step_position_m : float
+        The step's x, in m.
+    phases_m : numpy.ndarray or None
+        The step's four contact phases (wheel-centre x, m), if a step.
+    hertz_source : str
+        How C_H was chosen.
+    time_step_s : float
+        The fine step, in s.
+    cpu_time_s : float
+        CPU s from the static solve to the end of the record.
+    solution_file : str or None
+        The Exudyn solution file written, if any.
+    info : dict
+        Steps, segments, sleepers, coordinates, contact calls, the track window.
+    rail : RailHistory or None
+        Rail node deflections at the solution period.
+    """
 
     time_s: np.ndarray
     speed_m_s: float
@@ -75,6 +141,7 @@ class PassBy:
     rail: RailHistory | None = None   # rail node deflections at the solution period
 
     def wheel(self, name: str) -> WheelRecord:
+        """The record of the contact wheel ``name`` (KeyError if none)."""
         for w in self.wheels:
             if w.name == name:
                 return w
