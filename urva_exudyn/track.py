@@ -113,6 +113,18 @@ def hermite_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
     Returns the weights of (y_a, y'_a, y_b, y'_b): the vertical deflection at x
     and, by the principle of virtual work, the share of a vertical point force at
     x that goes to each of the four coordinates.  Vectorised over x.
+
+    Parameters
+    ----------
+    x_m : array_like
+        Positions, in m.
+    x_a, x_b : float
+        The element's ends, in m.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 4) weights of (y_a, y'_a, y_b, y'_b).
     """
     length = x_b - x_a
     xi = (np.asarray(x_m, dtype=float) - x_a) / length
@@ -126,6 +138,18 @@ def lagrange_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
 
     The weights of (y_a, y_mid, y_b), the displacement interpolation of
     Exudyn's 3-node ``ObjectBeamGeometricallyExact2D``.  Vectorised over x.
+
+    Parameters
+    ----------
+    x_m : array_like
+        Positions, in m.
+    x_a, x_b : float
+        The element's ends, in m.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) weights of (y_a, y_mid, y_b).
     """
     s = 2.0 * (np.asarray(x_m, dtype=float) - x_a) / (x_b - x_a) - 1.0
     return np.stack([0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)], axis=-1)
@@ -182,16 +206,6 @@ class TrackModel:
         """All coordinates of the vertical problem: rail y and y' (or theta) of each node, and every sleeper."""
         return np.concatenate([np.column_stack([self.rail_vertical_index, self.rail_slope_index]).ravel(),
                                self.sleeper_index[self.sleeper_index >= 0]])
-
-    def contact_coordinates(self, x_min_m: float, x_max_m: float) -> list[tuple[int, int]]:
-        """(node number, local coordinate) of the rail coordinates that a wheel between the two x can load.
-
-        The nodes in [x_min, x_max], in order; for each its vertical coordinate
-        and, for an ANCF rail, its slope (the Hermite interpolation weighs both).
-        """
-        kinds = (1,) if self.track.rail.theory == "timoshenko" else (1, 3)
-        return [(node, kind) for node, x in zip(self.rail_nodes, self.node_x_m) if x_min_m <= x <= x_max_m
-                for kind in kinds]
 
     def vertical_interpolation(self, x_m: float) -> tuple[int, tuple[int, ...], tuple[float, ...]]:
         """(element, global ODE2 indices, weights): the rail's vertical deflection at x is
@@ -302,6 +316,22 @@ def build_track(mbs, track: Track, *, gravity_m_s2: float = GRAVITY_M_S2,
     the ballast, bending (and shear) damping eta EI / (2 pi f) (eta kGA /
     (2 pi f)) for the rail.  ``None`` leaves them out, for a receptance that
     takes them as complex stiffnesses instead.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system to add to (before ``Assemble``).
+    track : Track
+        The track.
+    gravity_m_s2 : float
+        Gravity, in m/s^2 (0: none).
+    loss_factor_frequency_hz : float or None
+        Frequency at which loss factors become viscous dampers, in Hz.
+
+    Returns
+    -------
+    TrackModel
+        Handles to the rail, sleepers and connectors (call ``read_indices`` after ``Assemble``).
     """
     from exudyn.itemInterface import (CoordinateConstraint, CoordinateSpringDamper, LoadCoordinate,
                                       MarkerNodeCoordinate, Node1D, NodePointGround, ObjectMass1D)
@@ -453,6 +483,16 @@ def linearised_matrices(track: Track) -> LinearisedTrack:
     configuration, its loss factors left out (see :func:`build_track`); the
     axial coordinates (x, x' of every rail node, exactly uncoupled from the
     vertical ones) are dropped.
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+
+    Returns
+    -------
+    LinearisedTrack
+        Mass (kg), stiffness (N/m) and damping (N s/m) of the vertical problem.
     """
     import exudyn as exu
     _, mbs = new_system()
@@ -473,7 +513,13 @@ def linearised_matrices(track: Track) -> LinearisedTrack:
 
 
 def new_system():
-    """A fresh Exudyn (SystemContainer, MainSystem) pair, with the renderer suppressed (headless)."""
+    """A fresh Exudyn (SystemContainer, MainSystem) pair, with the renderer suppressed (headless).
+
+    Returns
+    -------
+    tuple
+        (exudyn.SystemContainer, exudyn.MainSystem).
+    """
     import exudyn as exu
     ui = getattr(getattr(exu, "special", None), "userInterface", None)
     if ui is not None:
