@@ -36,7 +36,7 @@ import numpy as np
 from .errors import InputError, SolverError
 from .passby_plan import (PassByGeometry, PassBySettings, check_time_step, contact_lost_in_coarse_steps,
                           lay_track_around, passby_settings_from_table, plan_passby, segment_steps, time_segments,
-                          irregularity_ranges, window_chunks, window_track)
+                          irregularity_ranges, window_chunks, window_track, bounded_segments)
 from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
                             uniform_samples)
 from .track import GRAVITY_M_S2, Track
@@ -355,10 +355,12 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     static_loads = {w.name: f for w, f in zip(wheels, contact.force)}
 
     segments = time_segments(pm)
-    pieces_of = _chunk_segments(segments, chunks) if windowed else [segments]
+    solved = segments if settings.output_rate_hz is None else bounded_segments(segments)
+    pieces_of = _chunk_segments(solved, chunks) if windowed else [solved]
     n_fine = max(1, int(math.ceil(pm.geometry.end_time_s / settings.time_step_s - 1e-9)))
     bar = _progress(sum(segment_steps(seg) for seg in segments), progress)
-    recording = _Recording(pm, full_track, unloaded, settings, bar)
+    recording = _Recording(pm, full_track, unloaded, settings, bar,
+                           output_grid=_output_grid(settings, pm.geometry.end_time_s))
     if windowed:
         solution_file = None
     # one binary solution file per segment, joined at the end (Exudyn 1.13.6 overwrites a binary file on append)
@@ -381,7 +383,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                                                 solution_file=parts[k], solution_period_s=settings.solution_period_s)
                 with _solver_banner_off():
                     pm.mbs.SolveDynamic(run_settings, updateInitialValues=True)
-                recording.read(pm)
+                recording.read(pm, (t0, t1, h))
                 k += 1
         if len(parts) > 1 and solution_file:
             join_solution_files(parts, solution_file)
@@ -405,8 +407,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                 Path(part).unlink(missing_ok=True)
     # the chunks' wheel-centre tables are the full track's table in parts, built before the timed solve there
     cpu = time.process_time() - started - retired["path_cpu_s"]
-    lost_at = contact_lost_in_coarse_steps(segments, settings.time_step_s, recording.contact_t,
-                                           recording.contact_values)
+    lost_at = recording.lost_at
     if lost_at is not None:   # a landing is an impact: solve again with the fine step throughout
         fine = simulate(scenario, settings=dataclasses.replace(settings, coarse_time_step_s=None),
                         solution_file=solution_file, profile=profile, wheel_geometry=wheel_geometry,
@@ -415,13 +416,19 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                                         "solved again with the fine step throughout")
         return dataclasses.replace(fine, cpu_time_s=fine.cpu_time_s + cpu)
 
-    time_s = np.arange(n_fine + 1) * settings.time_step_s
     pieces = recording.pieces
-    bodies = uniform_bodies(pieces, time_s)
-    sleeper_force = uniform_samples(np.concatenate([p["time"] for p in pieces]),
-                                    np.concatenate([p["sleepers"] for p in pieces], axis=1), time_s)
-    values = np.array(recording.contact_values)  # (n_recorded, 3, n_wheels)
-    record = uniform_samples(np.array(recording.contact_t), np.moveaxis(values, 0, -1), time_s)
+    if recording.output_grid is None:
+        time_s = np.arange(n_fine + 1) * settings.time_step_s
+        bodies = uniform_bodies(pieces, time_s)
+        sleeper_force = uniform_samples(np.concatenate([p["time"] for p in pieces]),
+                                        np.concatenate([p["sleepers"] for p in pieces], axis=1), time_s)
+        values = np.array(recording.contact_values)  # (n_recorded, 3, n_wheels)
+        record = uniform_samples(np.array(recording.contact_t), np.moveaxis(values, 0, -1), time_s)
+    else:   # every piece is already on the output grid
+        time_s = np.concatenate([p["time"] for p in pieces])
+        bodies = uniform_bodies(pieces, time_s)
+        sleeper_force = np.concatenate([p["sleepers"] for p in pieces], axis=1)
+        record = np.concatenate([p["contact"] for p in pieces], axis=-1)
     record[0] = np.maximum(record[0], 0.0)   # a spline through coarse samples can dip below zero force
     records = tuple(WheelRecord(name=w.name, x_start_m=w.x_start_m, hertz_constant=w.hertz_constant,
                                 static_load_n=static_loads[w.name], force_n=record[0, k], penetration_m=record[1, k],
@@ -460,8 +467,11 @@ class _Recording:
     memory), the nodes outside a window at their unloaded static state.
     """
 
-    def __init__(self, pm: "PassByModel", full_track: Track, unloaded: dict | None, settings: PassBySettings, bar):
+    def __init__(self, pm: "PassByModel", full_track: Track, unloaded: dict | None, settings: PassBySettings, bar,
+                 output_grid: np.ndarray | None = None):
         self.full_track, self.unloaded, self.bar = full_track, unloaded, bar
+        self.output_grid, self.emitted_s = output_grid, -math.inf
+        self.fine_step_s, self.lost_at, self.mark = settings.time_step_s, None, 0
         self.period_s, self.tolerance_s = settings.solution_period_s, 0.25 * min(settings.time_step_s,
                                                                                 settings.solution_period_s)
         self.node_x_m = pm.track_model.node_x_m.copy() if unloaded is None else unloaded["node_x_m"]
@@ -520,15 +530,38 @@ class _Recording:
         periods = math.floor((t - self.start_s + self.tolerance_s) / self.period_s) + 1
         self.next_s = self.start_s + periods * self.period_s
 
-    def read(self, pm: "PassByModel") -> None:
-        """Sensor data of the segment just solved (Exudyn keeps only the last solve's stored data)."""
+    def read(self, pm: "PassByModel", segment: tuple[float, float, float]) -> None:
+        """Sensor data of the segment (start, end, step) just solved (Exudyn keeps only the last solve's data).
+
+        Notes the first time a wheel was off the rail inside a coarse segment
+        (:func:`urva_exudyn.passby_plan.contact_lost_in_coarse_steps`); with an
+        output grid, puts the segment on it at once and keeps only that.
+        """
         piece = _read_segment(pm.mbs, pm)
         window = piece["sleepers"]
         if window.shape[0] != len(self.full_track.supports):
             full = np.repeat(self.base_sleeper_force[:, None], window.shape[1], axis=1)
             full[self.first_sleeper:self.first_sleeper + window.shape[0]] = window
             piece["sleepers"] = full
-        self.pieces.append(piece)
+        if self.lost_at is None:
+            self.lost_at = contact_lost_in_coarse_steps([segment], self.fine_step_s, self.contact_t[self.mark:],
+                                                        self.contact_values[self.mark:])
+        if self.output_grid is None:
+            self.mark = len(self.contact_t)
+            self.pieces.append(piece)
+            return
+        tolerance = 1e-9 * self.fine_step_s
+        grid = self.output_grid
+        times = grid[(grid > self.emitted_s + tolerance) & (grid <= segment[1] + tolerance)]
+        if len(times):
+            values = np.moveaxis(np.array(self.contact_values), 0, -1)
+            self.pieces.append({"time": times, "bodies": uniform_bodies([piece], times),
+                                "sleepers": uniform_samples(piece["time"], piece["sleepers"], times),
+                                "contact": uniform_samples(np.array(self.contact_t), values, times)})
+            self.emitted_s = float(times[-1])
+        del self.contact_t[:-1]      # in place: the post-step function appends to these lists
+        del self.contact_values[:-1]
+        self.mark = 0
 
     def rail_history(self) -> RailHistory:
         """The rail frames recorded."""
@@ -537,6 +570,19 @@ class _Recording:
             self.pm = None
         return RailHistory(time_s=np.array(self.time_s), node_x_m=self.node_x_m.copy(),
                            deflection_m=np.array(self.deflection_m), slope=np.array(self.slope))
+
+
+def _output_grid(settings: PassBySettings, end_time_s: float) -> np.ndarray | None:
+    """The record's times at ``simulation.output_rate_hz`` (None: every fine step)."""
+    if settings.output_rate_hz is None:
+        return None
+    period = 1.0 / settings.output_rate_hz
+    if period < settings.time_step_s * (1 - 1e-9):
+        raise InputError(f"gives samples closer than the time step ({settings.time_step_s:g} s): at most "
+                         f"{1 / settings.time_step_s:g} Hz", field="simulation.output_rate_hz",
+                         value=settings.output_rate_hz)
+    end = math.ceil(end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
+    return np.arange(int(math.floor(end / period + 1e-9)) + 1) * period
 
 
 def _chunk_segments(segments: list, chunks: list) -> list[list]:

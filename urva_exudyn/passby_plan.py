@@ -20,7 +20,7 @@ from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
 
 __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
            "time_segments", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps", "WindowChunk",
-           "window_chunks", "window_track"]
+           "window_chunks", "window_track", "OUTPUT_SEGMENT_STEPS", "bounded_segments"]
 
 
 # ---------------------------------------------------------------------------
@@ -67,6 +67,11 @@ class PassBySettings:
     track_retire_load_fraction : float
         A sleeper leaves the window once its dynamic ballast force is below
         this fraction of the smallest static wheel load.
+    output_rate_hz : float or None
+        The record's sample rate, in Hz (None: every fine step).  The solve
+        is then cut into segments of at most :data:`OUTPUT_SEGMENT_STEPS`
+        steps, each resampled as soon as it is solved: memory bounded by the
+        record at that rate.
     """
 
     time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
@@ -89,6 +94,7 @@ class PassBySettings:
     loss_factor_frequency_hz: float = DEFAULT_LOSS_FACTOR_FREQUENCY_HZ  # loss factors -> viscous dampers here
     track_window_m: float | None = None    # a track window this far behind and ahead of the wheels (None: full track)
     track_retire_load_fraction: float = 1e-3  # a sleeper leaves the window below this x the smallest wheel load
+    output_rate_hz: float | None = None    # stored signals at this rate (None: every fine step)
 
 
 def passby_settings_from_table(table: Table) -> PassBySettings:
@@ -114,6 +120,7 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
     duration = table.raw("duration_s", None)
     coarse = table.raw("coarse_time_step_s", d.coarse_time_step_s)
     window = table.raw("track_window_m", None)
+    rate = table.raw("output_rate_hz", None)
     settings = PassBySettings(
         time_step_s=table.positive("time_step_s", d.time_step_s),
         coarse_time_step_s=None if coarse is None or coarse == 0 else table.positive("coarse_time_step_s", coarse),
@@ -135,6 +142,7 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
         loss_factor_frequency_hz=table.positive("loss_factor_frequency_hz", d.loss_factor_frequency_hz),
         track_window_m=None if window is None or window == 0 else table.positive("track_window_m"),
         track_retire_load_fraction=table.positive("track_retire_load_fraction", d.track_retire_load_fraction),
+        output_rate_hz=None if rate is None or rate == 0 else table.positive("output_rate_hz"),
     )
     table.finish()
     return settings
@@ -557,3 +565,30 @@ def irregularity_ranges(profiles, wheel_radius_m: float, x_from_m: float, x_to_m
             reach = math.sqrt(2 * wheel_radius_m * float(np.ptp(heights))) + 1e-3
             ranges.append((float(x) - reach, float(x) + reach))
     return ranges
+
+
+#: with ``output_rate_hz``, no solve is longer than this many steps (Exudyn stores every step of a solve)
+OUTPUT_SEGMENT_STEPS = 5000
+
+
+def bounded_segments(segments: list, max_steps: int = OUTPUT_SEGMENT_STEPS) -> list:
+    """The segments cut into pieces of at most ``max_steps`` of their own steps.
+
+    Parameters
+    ----------
+    segments : list of tuple
+        (start in s, end in s, step in s).
+    max_steps : int
+        Largest number of steps of a piece.
+
+    Returns
+    -------
+    list of tuple
+        The same intervals, cut on whole steps.
+    """
+    out = []
+    for t0, t1, h in segments:
+        n = segment_steps((t0, t1, h))
+        for k in range(0, n, max_steps):
+            out.append((t0 + k * h, t1 if k + max_steps >= n else t0 + (k + max_steps) * h, h))
+    return out
