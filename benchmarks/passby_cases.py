@@ -1,4 +1,5 @@
-"""The pass-by cases of the speed benchmarks (``--set`` overrides of the default scenario)."""
+"""The pass-by cases of the speed benchmarks (``--set`` overrides of the default scenario; the rough-rail run is
+``bench_passby_long.py``)."""
 from __future__ import annotations
 
 #: the all-fine reference: about 1 s of travel at 10 m/s, dt = 2e-5 s throughout
@@ -11,8 +12,3 @@ SCALING_SETTLE_M = {15: 1.0, 20: 5.0, 41: 20.0, 80: 48.0, 160: 106.0}
 #: the whole tram (3 bogies) at 8.3 m/s over the step: the record ends 0.1 s after its last wheel left the step
 WHOLE_TRAM = ['vehicle="t2000_tram.toml"', "conditions.speed_m_s=8.3", "simulation.settle_distance_m=1.0"]
 
-
-def rough_run(length_m: float = 100.0) -> list[str]:
-    """A pass-by at 8.3 m/s over ``length_m`` of rail 10 dB above the ISO 3095 limit spectrum (no step)."""
-    return ["conditions.speed_m_s=8.3", "conditions.step_height_m=0", f"simulation.duration_s={length_m / 8.3}",
-            "simulation.settle_distance_m=0.0"]
