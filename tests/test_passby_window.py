@@ -92,6 +92,7 @@ def _pair(settle_m: float):
     return full, windowed
 
 
+@pytest.mark.slow
 def test_a_windowed_passby_reproduces_the_full_track():
     full, windowed = _pair(8.0)
     assert windowed.info["track_window"]["chunks"] > 2
