@@ -4,7 +4,11 @@
 (:mod:`urva_exudyn.vehicle`) and the Hertz contact (:mod:`urva_exudyn.contact`)
 in one Exudyn system, solves the static equilibrium of the vehicle on the
 track, then integrates in time with the implicit generalized-alpha solver and
-returns a :class:`PassBy` record.
+returns a :class:`PassBy` record.  The plan without Exudyn (settings,
+geometry, time segments, window chunks) is :mod:`urva_exudyn.passby_plan`,
+the record :mod:`urva_exudyn.passby_record`; both are re-exported here.  With
+``simulation.track_window_m`` the track travels with the vehicle (see
+:func:`simulate`).
 
 Geometry of a pass-by (x along the track, m):
 
