@@ -4,8 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from urva_exudyn.passby import _end_loads, _plan_of, _static_settings, _unloaded_track_state, simulate
-from urva_exudyn.passby_plan import window_chunks, window_track
+from urva_exudyn.passby import _static_settings, _unloaded_track_state, simulate
+from urva_exudyn.passby_plan import plan_of_scenario
+from urva_exudyn.passby_window import window_chunks, window_end_loads, window_track
 from urva_exudyn.scenario import load_scenario
 from urva_exudyn.track import build_track, element_end_forces, new_system
 
@@ -46,7 +47,7 @@ def test_element_end_forces_vanish_for_rigid_motion_and_match_a_cantilever():
 
 def test_end_loads_keep_a_window_of_the_unloaded_track_in_the_full_tracks_static_state():
     scenario = load_scenario(None, ["simulation.settle_distance_m=8"])
-    geometry, *_ = _plan_of(scenario, scenario.simulation, None, None)
+    geometry, *_ = plan_of_scenario(scenario, scenario.simulation, None, None)
     unloaded = _unloaded_track_state(geometry.track)
     window = window_track(geometry.track, 0.0, 6.0)
     errors = []
@@ -55,7 +56,7 @@ def test_end_loads_keep_a_window_of_the_unloaded_track_in_the_full_tracks_static
         model = build_track(mbs, window)
         if loaded:
             from urva_exudyn.passby import _add_end_loads
-            _add_end_loads(mbs, model, _end_loads(window, unloaded))
+            _add_end_loads(mbs, model, window_end_loads(window, unloaded))
         mbs.Assemble()
         model.read_indices(mbs)
         assert mbs.SolveStatic(_static_settings())
@@ -69,7 +70,7 @@ def test_end_loads_keep_a_window_of_the_unloaded_track_in_the_full_tracks_static
 def test_window_chunks_cover_the_record_and_the_wheels():
     scenario = load_scenario(None, ["simulation.settle_distance_m=20", f"simulation.track_window_m={WINDOW_M}"])
     settings = scenario.simulation
-    geometry, vehicle, *_ = _plan_of(scenario, settings, None, None)
+    geometry, vehicle, *_ = plan_of_scenario(scenario, settings, None, None)
     wheels = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
     v = scenario.conditions.speed_m_s
     chunks = window_chunks(geometry, wheels, v, settings)

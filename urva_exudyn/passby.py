@@ -38,9 +38,10 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, SolverError
-from .passby_plan import (PassByGeometry, PassBySettings, check_time_step, contact_lost_in_coarse_steps,
-                          lay_track_around, passby_settings_from_table, plan_passby, segment_steps, time_segments,
-                          irregularity_ranges, window_chunks, window_track, bounded_segments)
+from .passby_plan import (PassByGeometry, PassBySettings, bounded_segments, centre_path_table,
+                          contact_lost_in_coarse_steps, lay_track_around, output_grid, passby_settings_from_table,
+                          plan_of_scenario, plan_passby, segment_steps, time_segments, track_model_note)
+from .passby_window import chunk_segments, unloaded_sleeper, window_chunks, window_end_loads, window_track
 from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
                             uniform_samples)
 from .track import GRAVITY_M_S2, Track
@@ -157,32 +158,6 @@ class PassByModel:
     path_cpu_s: float = 0.0  # CPU s spent tabulating the wheel-centre paths of this model
 
 
-def _plan_of(scenario, settings: PassBySettings, profile, wheel_geometry) -> tuple:
-    """(geometry, vehicle with the scenario's conditions, localised, step phases) of a pass-by: no Exudyn."""
-    from .wheel import step_contact_phases
-    from .vehicle import with_conditions
-    c = scenario.conditions
-    vehicle = with_conditions(scenario.vehicle, tyre_stiffness_n_per_m=c.tyre_stiffness_n_per_m,
-                              wheel_radius_m=c.wheel_radius_m) if scenario.vehicle.tyre is not None else \
-        with_conditions(scenario.vehicle, wheel_radius_m=c.wheel_radius_m)
-    contacts = vehicle.contact_bodies
-    offsets = [b.x_m for b in contacts]
-    radius = max(b.wheel_radius_m or c.wheel_radius_m for b in contacts)
-    phases = None
-    if c.step_height_m > 0 and c.step_length_m > 0:
-        phases = step_contact_phases(radius, c.step_height_m, c.step_length_m, c.step_position_m).as_array()
-    reach = (0.0, 0.0) if phases is None else (c.step_position_m - phases[0], phases[3] - c.step_position_m)
-    geometry = plan_passby(scenario.track, offsets, c.speed_m_s, c.step_position_m, reach, settings)
-    check_time_step(settings.time_step_s, geometry.contact_duration_s)
-    fine_ranges = None
-    if profile is None and not wheel_geometry:   # a given profile or a non-circular wheel: fine throughout
-        x0 = geometry.x_reference_start_m
-        fine_ranges = irregularity_ranges(scenario.irregularities, radius, x0 + min(offsets),
-                                          x0 + max(offsets) + c.speed_m_s * geometry.end_time_s)
-    geometry = dataclasses.replace(geometry, fine_ranges_m=None if fine_ranges is None else tuple(fine_ranges))
-    return geometry, vehicle, fine_ranges is not None, phases
-
-
 def build_passby(scenario, *, settings: PassBySettings | None = None, profile=None,
                  wheel_geometry: dict | None = None, window: tuple | None = None) -> PassByModel:
     """Assemble track, vehicle and contact of ``scenario`` in a new Exudyn system (no solve).
@@ -217,7 +192,7 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
 
     settings = settings or scenario.simulation
     c = scenario.conditions
-    geometry, vehicle, localised, phases = _plan_of(scenario, settings, profile, wheel_geometry)
+    geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
     if profile is None:
         profile = scenario.rail_profile()
     contacts = vehicle.contact_bodies
@@ -274,7 +249,7 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
         wheel_shape = (wheel_geometry or {}).get(body.name) or CircularWheel(body.wheel_radius_m or c.wheel_radius_m)
         x0 = geometry.x_reference_start_m + body.x_m
         tabulating = time.process_time()
-        table = _centre_path_table(profile, wheel_shape, x0, x0 + c.speed_m_s * geometry.end_time_s,
+        table = centre_path_table(profile, wheel_shape, x0, x0 + c.speed_m_s * geometry.end_time_s,
                                    travel[body.name], settings.path_resolution_m)
         path_cpu_s += time.process_time() - tabulating
         wheels.append(ContactWheel(name=body.name, vertical_index=indices[body.name].vertical, x_start_m=x0,
@@ -337,7 +312,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     """
     import exudyn as exu
     settings = settings or scenario.simulation
-    geometry, vehicle, localised, phases = _plan_of(scenario, settings, profile, wheel_geometry)
+    geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
     full_track = geometry.track
     wheel_x = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
     speed = scenario.conditions.speed_m_s
@@ -349,7 +324,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     windowed = chunks is not None
     unloaded = _unloaded_track_state(full_track) if windowed else None
     first_window = None if not windowed else (chunks[0].track, chunks[0].start_s, chunks[0].end_s,
-                                              _end_loads(chunks[0].track, unloaded))
+                                              window_end_loads(chunks[0].track, unloaded))
     pm = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
                       window=first_window)
     started = time.process_time()
@@ -360,11 +335,11 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
 
     segments = time_segments(pm)
     solved = segments if settings.output_rate_hz is None else bounded_segments(segments)
-    pieces_of = _chunk_segments(solved, chunks) if windowed else [solved]
+    pieces_of = chunk_segments(solved, chunks) if windowed else [solved]
     n_fine = max(1, int(math.ceil(pm.geometry.end_time_s / settings.time_step_s - 1e-9)))
     bar = _progress(sum(segment_steps(seg) for seg in segments), progress)
     recording = _Recording(pm, full_track, unloaded, settings, bar,
-                           output_grid=_output_grid(settings, pm.geometry.end_time_s))
+                           output_grid=output_grid(settings, pm.geometry.end_time_s))
     if windowed:
         solution_file = None
     # one binary solution file per segment, joined at the end (Exudyn 1.13.6 overwrites a binary file on append)
@@ -445,7 +420,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
               * gravity + sum(s.sleeper_mass_kg for s in track.present) * gravity)
     info = {"contact_calls": recording.contact_calls, "steps": sum(segment_steps(seg) for seg in segments),
             "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
-            "coordinates": recording.coordinates, **_track_model_note(track, settings)}
+            "coordinates": recording.coordinates, **track_model_note(track, settings)}
     if windowed:
         info["track_window"] = {"track_window_m": settings.track_window_m, "chunks": len(chunks),
                                 "largest_window_sleepers": max(len(ch.track.supports) for ch in chunks),
@@ -576,32 +551,6 @@ class _Recording:
                            deflection_m=np.array(self.deflection_m), slope=np.array(self.slope))
 
 
-def _output_grid(settings: PassBySettings, end_time_s: float) -> np.ndarray | None:
-    """The record's times at ``simulation.output_rate_hz`` (None: every fine step)."""
-    if settings.output_rate_hz is None:
-        return None
-    period = 1.0 / settings.output_rate_hz
-    if period < settings.time_step_s * (1 - 1e-9):
-        raise InputError(f"gives samples closer than the time step ({settings.time_step_s:g} s): at most "
-                         f"{1 / settings.time_step_s:g} Hz", field="simulation.output_rate_hz",
-                         value=settings.output_rate_hz)
-    end = math.ceil(end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
-    return np.arange(int(math.floor(end / period + 1e-9)) + 1) * period
-
-
-def _chunk_segments(segments: list, chunks: list) -> list[list]:
-    """The time segments cut at the chunk boundaries: one list of (start, end, step) per chunk."""
-    out = []
-    for chunk in chunks:
-        inside = []
-        for t0, t1, h in segments:
-            lo, hi = max(t0, chunk.start_s), min(t1, chunk.end_s)
-            if hi > lo + 1e-12:
-                inside.append((lo, hi, h))
-        out.append(inside)
-    return out
-
-
 def _unloaded_track_state(track: Track) -> dict:
     """The static state of ``track`` under its own weight (no vehicle): what a window lays ahead.
 
@@ -658,7 +607,7 @@ def _hand_over(pm: "PassByModel", scenario, settings: PassBySettings, profile, w
             continue
         retired["checked"] += 1
         i = old_model.sleeper_index[j]
-        y0 = _unloaded_sleeper(full, support.position_m)
+        y0 = unloaded_sleeper(full, support.position_m)
         force = support.k_ballast_n_per_m * (q_old[i] - y0) + support.c_ballast_n_s_per_m * v_old[i]
         if abs(force) > threshold:
             keep_from = support.position_m if keep_from is None else min(keep_from, support.position_m)
@@ -667,7 +616,7 @@ def _hand_over(pm: "PassByModel", scenario, settings: PassBySettings, profile, w
         track = window_track(pm.full_track, keep_from, track.supports[-1].position_m)
         retired["kept"] += 1
     new = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
-                       window=(track, chunk.start_s, chunk.end_s, _end_loads(track, unloaded)))
+                       window=(track, chunk.start_s, chunk.end_s, window_end_loads(track, unloaded)))
     mbs, model = new.mbs, new.track_model
     q = np.zeros(mbs.systemData.ODE2Size())
     v = np.zeros_like(q)
@@ -691,7 +640,7 @@ def _hand_over(pm: "PassByModel", scenario, settings: PassBySettings, profile, w
         if o >= 0:
             q[i], v[i] = q_old[o], v_old[o]
         else:
-            q[i] = _unloaded_sleeper(full, s.position_m)
+            q[i] = unloaded_sleeper(full, s.position_m)
     for name, body in new.handles.bodies.items():
         s_old = old_mbs.GetNodeODE2Index(pm.handles.bodies[name].node)
         s_new = mbs.GetNodeODE2Index(body.node)
@@ -706,29 +655,6 @@ def _hand_over(pm: "PassByModel", scenario, settings: PassBySettings, profile, w
     return new
 
 
-def _unloaded_sleeper(unloaded: dict, x_m: float) -> float:
-    """Unloaded static displacement (m, up +) of the sleeper at x."""
-    return float(unloaded["sleeper_m"][int(np.argmin(np.abs(unloaded["sleeper_x_m"] - x_m)))])
-
-
-def _centre_path_table(profile, wheel, x_start_m: float, x_end_m: float, part_m: tuple[float, float],
-                       resolution_m: float):
-    """The wheel-centre path over ``part_m`` of a wheel's travel [x_start, x_end], on the grid of the whole travel.
-
-    A window's chunk tabulates only its part of the travel; on the whole
-    travel's grid its samples are those the full-track solve interpolates.
-    """
-    from .wheel import tabulate_centre_path
-    x0, x1 = x_start_m - 0.01, x_end_m + 0.01
-    n = int(math.ceil((x1 - x0) / resolution_m - 1e-9)) + 1
-    dx = (x1 - x0) / (n - 1)
-    i_from = max(0, int(math.floor((part_m[0] - 0.01 - x0) / dx)))
-    i_to = min(n - 1, int(math.ceil((part_m[1] + 0.01 - x0) / dx)))
-    if i_from == 0 and i_to == n - 1:
-        return tabulate_centre_path(profile, wheel, x0, x1, resolution_m)
-    return tabulate_centre_path(profile, wheel, x0 + i_from * dx, x0 + i_to * dx, dx * (1 + 1e-12))
-
-
 def _read_segment(mbs, pm: "PassByModel") -> dict:
     """Sensor data of the segment just solved (Exudyn keeps only the last solve's stored data)."""
     from .vehicle_build import read_body_signals
@@ -741,15 +667,6 @@ def _read_segment(mbs, pm: "PassByModel") -> dict:
             data = np.asarray(mbs.GetSensorStoredData(sensor))
             sleepers[i] = -data[-len(t):, 1]  # connector force k x + d v (x up) -> on the ground, down +
     return {"time": t, "bodies": bodies, "sleepers": sleepers}
-
-
-def _track_model_note(track: Track, settings: PassBySettings) -> dict:
-    """``{"track_model": ...}`` saying how a track beyond the paper's model was simulated (empty for the
-    paper's Euler-Bernoulli rail with viscous dampers)."""
-    if track.rail.theory == "euler_bernoulli" and not track.has_loss_factors:
-        return {}
-    return {"track_model": {"rail": track.rail.describe(),
-                            "damping": track.damping_description(settings.loss_factor_frequency_hz)}}
 
 
 def _connector_force(mbs, connector: int) -> float:
@@ -891,36 +808,8 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, desc="pass-by", unit="step", leave=False)
 
 
-def _end_loads(track: Track, unloaded: dict) -> dict:
-    """Constant loads on the end nodes of a window's rail: the forces of the rail beyond them.
-
-    At each end the missing element (the full track's next one out) acts on
-    the end node with :func:`urva_exudyn.track.element_end_forces` of its
-    coordinates in the unloaded static state: the rail not yet laid ahead, and
-    the rail dropped behind the vehicle once its sleepers have decayed (the
-    small rest of the vehicle's static bowl there is released; loads that
-    followed the cut rail's motion would act as a lagged spring of
-    12 EI / L^3 and destabilise the end).  Returns {end node x (m): (force on
-    y in N, on y' in N m)}.
-    """
-    from .track import element_end_forces
-    node_x = track.node_positions_m()
-    full_x = unloaded["node_x_m"]
-    loads = {}
-    for end, outward in ((node_x[0], -1), (node_x[-1], 1)):
-        j = int(np.argmin(np.abs(full_x - end)))
-        k = j + outward
-        if not 0 <= k < len(full_x):
-            continue
-        a, b = (k, j) if outward < 0 else (j, k)
-        rows = unloaded["coordinates"]
-        forces = element_end_forces(track.rail, full_x[b] - full_x[a], [rows[a][1], rows[a][3], rows[b][1], rows[b][3]])
-        loads[float(end)] = tuple(float(f) for f in (forces[2:] if outward < 0 else forces[:2]))
-    return loads
-
-
 def _add_end_loads(mbs, model, end_loads: dict) -> None:
-    """``LoadCoordinate`` on the y and y' of the rail nodes named in ``end_loads`` (see :func:`_end_loads`)."""
+    """``LoadCoordinate`` on the y and y' of the rail nodes named in ``end_loads`` (see :func:`urva_exudyn.passby_plan.window_end_loads`)."""
     from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate
     for x, (force, moment) in end_loads.items():
         node = model.rail_nodes[int(np.argmin(np.abs(model.node_x_m - x)))]

@@ -19,8 +19,9 @@ from .tomlio import Table
 from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
 
 __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
-           "time_segments", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps", "WindowChunk",
-           "window_chunks", "window_track", "OUTPUT_SEGMENT_STEPS", "bounded_segments"]
+           "time_segments", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps",
+           "OUTPUT_SEGMENT_STEPS", "bounded_segments", "plan_of_scenario", "output_grid", "centre_path_table",
+           "track_model_note"]
 
 
 # ---------------------------------------------------------------------------
@@ -414,117 +415,6 @@ def check_time_step(time_step_s: float, contact_duration_s: float | None) -> Non
                          field="simulation.time_step_s", value=time_step_s)
 
 
-# ---------------------------------------------------------------------------
-# A track window that travels with the vehicle
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class WindowChunk:
-    """One chunk of a windowed pass-by: a time interval and the sleepers it is solved on.
-
-    Attributes
-    ----------
-    start_s, end_s : float
-        The chunk's time interval, in s.
-    track : Track
-        The sleepers of the window (a contiguous part of the full track's).
-    """
-
-    start_s: float
-    end_s: float
-    track: Track
-
-
-def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_m_s: float,
-                  settings: PassBySettings, fine_intervals_s: list[tuple[float, float]] = ()
-                  ) -> list[WindowChunk] | None:
-    """Cut a pass-by into chunks solved on a track window that travels with the vehicle.
-
-    In each chunk the wheels travel half the window length
-    ``settings.track_window_m`` = W (at least one sleeper bay); its track holds
-    the full track's sleepers from W behind the trailing wheel at the chunk's
-    start to W beyond the leading wheel at its end (at least
-    ``end_margin_m``).  Chunk boundaries lie on the coarse time grid and
-    outside the fine-step intervals no longer than a chunk (an impact is
-    never split: a boundary that would fall inside one moves to its end).
-
-    Parameters
-    ----------
-    geometry : PassByGeometry
-        The full pass-by (its track and record length).
-    wheel_x_start_m : list of float
-        Every contact wheel's centre at t = 0, in m.
-    speed_m_s : float
-        Vehicle speed, in m/s.
-    settings : PassBySettings
-        ``track_window_m``, ``end_margin_m``, the time steps.
-    fine_intervals_s : list of tuple
-        (start, end) in s of the fine-step segments (:func:`time_segments`).
-
-    Returns
-    -------
-    list of WindowChunk or None
-        None without a window (``track_window_m`` None), at rest, or when one
-        window would cover the whole track anyway.
-
-    Raises
-    ------
-    InputError
-        For a window on a rail other than the Euler-Bernoulli one.
-    """
-    w = settings.track_window_m
-    if w is None or speed_m_s <= 0:
-        return None
-    track = geometry.track
-    if track.rail.theory != "euler_bernoulli":
-        raise InputError("works with the Euler-Bernoulli rail only (its cut ends are held by beam-element forces); "
-                         "remove simulation.track_window_m or set [rail] theory = \"euler_bernoulli\"",
-                         field="simulation.track_window_m", value=w)
-    reach = max(w, settings.end_margin_m)
-    trail, lead = min(wheel_x_start_m), max(wheel_x_start_m)
-    coarse = settings.coarse_time_step_s
-    ratio = max(1, int(round(coarse / settings.time_step_s))) if coarse else 1
-    grid = ratio * settings.time_step_s
-    end = math.ceil(geometry.end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
-    travel_s = max(0.5 * w, track.nominal_spacing_m) / speed_m_s
-    step_s = max(grid, round(travel_s / grid) * grid)
-    chunks, t = [], 0.0
-    while t < end - 1e-12:
-        t1 = min(t + step_s, end)
-        if end - t1 < 0.5 * step_s:
-            t1 = end
-        for lo, hi in fine_intervals_s:
-            if hi - lo <= step_s and lo + 1e-12 < t1 < hi - 1e-12:
-                t1 = min(hi, end)
-        part = window_track(track, trail + speed_m_s * t - reach, lead + speed_m_s * t1 + reach)
-        chunks.append(WindowChunk(t, t1, part))
-        t = t1
-    if len(chunks) == 1 or all(len(c.track.supports) == len(track.supports) for c in chunks):
-        return None
-    return chunks
-
-
-def window_track(track: Track, x_from_m: float, x_to_m: float) -> Track:
-    """The part of ``track`` whose sleepers lie in [x_from, x_to] (the rail its overhang beyond them).
-
-    Parameters
-    ----------
-    track : Track
-        The full track.
-    x_from_m, x_to_m : float
-        The window, in m.
-
-    Returns
-    -------
-    Track
-        The sleepers in the window, with their properties (at least two).
-    """
-    x = track.positions_m
-    first = int(np.clip(np.searchsorted(x, x_from_m - 1e-9), 0, len(x) - 2))
-    last = int(np.clip(np.searchsorted(x, x_to_m + 1e-9) - 1, first + 1, len(x) - 1))
-    return dataclasses.replace(track, supports=tuple(track.supports[first:last + 1]))
-
-
 #: an irregularity with more breakpoints than this per metre of travel (roughness, a sampled profile) is met
 #: everywhere: it gets the fine step throughout
 DENSE_BREAKPOINTS_PER_M = 2.0
@@ -592,3 +482,136 @@ def bounded_segments(segments: list, max_steps: int = OUTPUT_SEGMENT_STEPS) -> l
         for k in range(0, n, max_steps):
             out.append((t0 + k * h, t1 if k + max_steps >= n else t0 + (k + max_steps) * h, h))
     return out
+
+
+def plan_of_scenario(scenario, settings: PassBySettings, profile, wheel_geometry) -> tuple:
+    """(geometry, vehicle with the scenario's conditions, localised, step phases) of a pass-by: no Exudyn.
+
+    Parameters
+    ----------
+    scenario : urva_exudyn.scenario.Scenario
+        The pass-by.
+    settings : PassBySettings
+        Its settings.
+    profile : RailProfile or None
+        A rail-head profile replacing the scenario's (then: fine steps throughout).
+    wheel_geometry : dict or None
+        Non-circular wheels (then: fine steps throughout).
+
+    Returns
+    -------
+    tuple
+        (PassByGeometry, the vehicle with the conditions, localised (bool), the
+        step's four contact phases in m or None).
+    """
+    from .wheel import step_contact_phases
+    from .vehicle import with_conditions
+    c = scenario.conditions
+    vehicle = with_conditions(scenario.vehicle, tyre_stiffness_n_per_m=c.tyre_stiffness_n_per_m,
+                              wheel_radius_m=c.wheel_radius_m) if scenario.vehicle.tyre is not None else \
+        with_conditions(scenario.vehicle, wheel_radius_m=c.wheel_radius_m)
+    contacts = vehicle.contact_bodies
+    offsets = [b.x_m for b in contacts]
+    radius = max(b.wheel_radius_m or c.wheel_radius_m for b in contacts)
+    phases = None
+    if c.step_height_m > 0 and c.step_length_m > 0:
+        phases = step_contact_phases(radius, c.step_height_m, c.step_length_m, c.step_position_m).as_array()
+    reach = (0.0, 0.0) if phases is None else (c.step_position_m - phases[0], phases[3] - c.step_position_m)
+    geometry = plan_passby(scenario.track, offsets, c.speed_m_s, c.step_position_m, reach, settings)
+    check_time_step(settings.time_step_s, geometry.contact_duration_s)
+    fine_ranges = None
+    if profile is None and not wheel_geometry:   # a given profile or a non-circular wheel: fine throughout
+        x0 = geometry.x_reference_start_m
+        fine_ranges = irregularity_ranges(scenario.irregularities, radius, x0 + min(offsets),
+                                          x0 + max(offsets) + c.speed_m_s * geometry.end_time_s)
+    geometry = dataclasses.replace(geometry, fine_ranges_m=None if fine_ranges is None else tuple(fine_ranges))
+    return geometry, vehicle, fine_ranges is not None, phases
+
+
+def output_grid(settings: PassBySettings, end_time_s: float) -> np.ndarray | None:
+    """The record's times at ``simulation.output_rate_hz`` (None: every fine step).
+
+    Parameters
+    ----------
+    settings : PassBySettings
+        ``output_rate_hz`` and ``time_step_s``.
+    end_time_s : float
+        Record length, in s.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        The output times, in s.
+
+    Raises
+    ------
+    InputError
+        For a rate above that of the time step.
+    """
+    if settings.output_rate_hz is None:
+        return None
+    period = 1.0 / settings.output_rate_hz
+    if period < settings.time_step_s * (1 - 1e-9):
+        raise InputError(f"gives samples closer than the time step ({settings.time_step_s:g} s): at most "
+                         f"{1 / settings.time_step_s:g} Hz", field="simulation.output_rate_hz",
+                         value=settings.output_rate_hz)
+    end = math.ceil(end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
+    return np.arange(int(math.floor(end / period + 1e-9)) + 1) * period
+
+
+def centre_path_table(profile, wheel, x_start_m: float, x_end_m: float, part_m: tuple[float, float],
+                       resolution_m: float):
+    """The wheel-centre path over ``part_m`` of a wheel's travel [x_start, x_end], on the grid of the whole travel.
+
+    A window's chunk tabulates only its part of the travel; on the whole
+    travel's grid its samples are those the full-track solve interpolates.
+
+    Parameters
+    ----------
+    profile : RailProfile
+        Rail-head height, in m.
+    wheel : CircularWheel or FlattedWheel
+        The wheel.
+    x_start_m, x_end_m : float
+        The wheel centre's whole travel, in m.
+    part_m : tuple of float
+        The part to tabulate, in m.
+    resolution_m : float
+        Largest sample spacing, in m.
+
+    Returns
+    -------
+    CentrePathTable
+        z_c over the part (a margin of 1 cm each side).
+    """
+    from .wheel import tabulate_centre_path
+    x0, x1 = x_start_m - 0.01, x_end_m + 0.01
+    n = int(math.ceil((x1 - x0) / resolution_m - 1e-9)) + 1
+    dx = (x1 - x0) / (n - 1)
+    i_from = max(0, int(math.floor((part_m[0] - 0.01 - x0) / dx)))
+    i_to = min(n - 1, int(math.ceil((part_m[1] + 0.01 - x0) / dx)))
+    if i_from == 0 and i_to == n - 1:
+        return tabulate_centre_path(profile, wheel, x0, x1, resolution_m)
+    return tabulate_centre_path(profile, wheel, x0 + i_from * dx, x0 + i_to * dx, dx * (1 + 1e-12))
+
+
+def track_model_note(track: Track, settings: PassBySettings) -> dict:
+    """``{"track_model": ...}`` saying how a track beyond the paper's model was simulated (empty for the
+    paper's Euler-Bernoulli rail with viscous dampers).
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+    settings : PassBySettings
+        ``loss_factor_frequency_hz``.
+
+    Returns
+    -------
+    dict
+        Empty, or ``{"track_model": {...}}``.
+    """
+    if track.rail.theory == "euler_bernoulli" and not track.has_loss_factors:
+        return {}
+    return {"track_model": {"rail": track.rail.describe(),
+                            "damping": track.damping_description(settings.loss_factor_frequency_hz)}}
