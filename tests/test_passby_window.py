@@ -112,3 +112,17 @@ def test_a_windowed_passby_reproduces_the_full_track_over_40_m():
     for name, difference in result["peaks"].items():
         assert abs(difference) < 0.005, name
     assert result["sleeper_rms"] < 0.01
+
+
+def test_a_short_windowed_passby_carries_the_weight_on_fewer_sleepers():
+    scenario = load_scenario(None, ["simulation.settle_distance_m=8", f"simulation.track_window_m={WINDOW_M}"])
+    windowed = simulate(scenario)
+    window = windowed.info["track_window"]
+    assert window["chunks"] >= 2 and window["largest_window_sleepers"] < windowed.info["sleepers"]
+    assert windowed.sleeper_force_n.shape == (len(windowed.sleeper_x_m), len(windowed.time_s))
+    # at t = 0 the window's static state plus the unloaded sleepers outside it carry vehicle, rail and sleepers
+    assert windowed.static_ballast_force_n == pytest.approx(windowed.weight_n, rel=1e-5)
+    assert sum(windowed.static_wheel_loads_n.values()) == pytest.approx(
+        windowed.weight_n - windowed.track.rail.mass_per_length_kg_m * 9.81
+        * (windowed.track.rail_end_m - windowed.track.rail_start_m)
+        - sum(s.sleeper_mass_kg for s in windowed.track.present) * 9.81, rel=1e-6)

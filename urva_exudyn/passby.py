@@ -350,12 +350,12 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     h = settings.time_step_s
     try:
         k = 0
-        for c, chunk_segments in enumerate(pieces_of):
+        for c, chunk_pieces in enumerate(pieces_of):
             if c > 0:
                 pm = _hand_over(pm, scenario, settings, profile, wheel_geometry, chunks, c, unloaded, retired)
                 retired["path_cpu_s"] += pm.path_cpu_s
                 recording.attach(pm)
-            for t0, t1, h in chunk_segments:
+            for t0, t1, h in chunk_pieces:
                 recording.segment(t0, t1)
                 run_settings = dynamic_settings(t1, h, start_time_s=t0, spectral_radius=settings.spectral_radius,
                                                 newton_absolute_tolerance=settings.newton_absolute_tolerance_n,
