@@ -17,6 +17,7 @@ type are errors that name ``--set``, the key and what is allowed.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import re
 import tomllib
@@ -24,8 +25,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import InputError
+from .irregularity import profile_from_table
+from .passby import PassBySettings, passby_settings_from_table
+from .rail_profile import ProfileSum, RailProfile, SmoothRail, step_profile
+from .soil import LayeredSoil, Soil, ground_model, soil_from_table
 from .tomlio import ReadContext, Table, read_toml
-from .track import Track, track_from_table
+from .track_data import Track, load_track, track_from_table
+from .vehicle import Vehicle, vehicle_from_table
+
+__all__ = ["PARTS", "DEFAULT_RECEIVER_DISTANCES_M", "Conditions", "Receiver", "SoilModel", "Scenario",
+           "conditions_from_table", "soil_model_from_table", "default_scenario_path", "parse_overrides",
+           "load_scenario", "load_track_or_scenario", "off_track_problem"]
 
 #: the part files a scenario can name (a relative path, or an inline table)
 PARTS = ("track", "vehicle", "soil")
@@ -33,7 +43,24 @@ PARTS = ("track", "vehicle", "soil")
 
 @dataclass(frozen=True)
 class Conditions:
-    """The conditions of one run (a measurement's ``[conditions]``)."""
+    """The conditions of one run (a measurement's ``[conditions]``).
+
+    Attributes
+    ----------
+    speed_m_s : float
+        Vehicle speed (m/s), >= 0.
+    tyre_stiffness_n_per_m : float
+        Radial stiffness of the motor wheel's resilient tyre (N/m); 1.45e8 is the
+        nominal tyre of the paper, 1.3e7 its resilient variant.
+    step_height_m : float
+        Height of the rail-head step (m), -0.05 to 0.05; positive: the rail rises.
+    step_length_m : float
+        Length over which the step rises (m), >= 0 (0: a sharp step).
+    step_position_m : float
+        Position of the step along the track (m), on the sleeper grid.
+    wheel_radius_m : float
+        Wheel rolling radius (m), the one source of this default.
+    """
 
     speed_m_s: float = 10.0
     tyre_stiffness_n_per_m: float = 1.45e8
@@ -44,7 +71,24 @@ class Conditions:
 
 
 def conditions_from_table(table: Table, base: Conditions | None = None) -> Conditions:
-    """Read a ``[conditions]`` table; keys not given keep the values of ``base``."""
+    """Read a ``[conditions]`` table.
+
+    Parameters
+    ----------
+    table : urva_exudyn.tomlio.Table
+        The ``[conditions]`` table (keys of :class:`Conditions`).
+    base : Conditions, optional
+        Values for the keys the table does not give (default: :class:`Conditions`'s defaults).
+
+    Returns
+    -------
+    Conditions
+
+    Raises
+    ------
+    InputError
+        An unknown key, or a value out of its range (named with file and line).
+    """
     base = base or Conditions()
     values = {
         "speed_m_s": table.number("speed_m_s", base.speed_m_s, minimum=0.0),
@@ -60,7 +104,17 @@ def conditions_from_table(table: Table, base: Conditions | None = None) -> Condi
 
 @dataclass(frozen=True)
 class Receiver:
-    """A point on the ground surface: x along the track, y from the centreline (m)."""
+    """A point on the ground surface where the ground velocity is computed.
+
+    Attributes
+    ----------
+    name : str
+        Channel name in ``signals.csv`` (default ``ground_vel_z_<y>m``).
+    x_m : float
+        Position along the track (m).
+    y_m : float
+        Distance from the track centreline (m); more than half a sleeper length.
+    """
 
     name: str
     x_m: float
@@ -69,7 +123,24 @@ class Receiver:
 
 @dataclass(frozen=True)
 class SoilModel:
-    """How the soil stage is computed (the scenario's ``[soil_model]`` table)."""
+    """How the soil stage is computed (the scenario's ``[soil_model]`` table).
+
+    Attributes
+    ----------
+    frequency_max_hz : float
+        Upper frequency of the soil stage (Hz); the paper's figures stop at 500 Hz.
+    green : {"paper", "exact"}
+        Green's function of a homogeneous soil: the paper's approximation (eq. 4,
+        Table 1) or Lamb's exact problem.  A layered soil has its own.
+    coupling : bool
+        Sleepers interact through the soil (the paper leaves it out).
+    sleeper_force_factor : float
+        Force onto the sleeper per ballast force (1: the one-rail force, as the paper reads).
+    self_term : {"paper", "cell"}
+        A subdisk's own compliance: the paper's disk, or its rectangle's.
+    richardson : bool
+        Extrapolate the subdisk mesh to zero cell size.
+    """
 
     frequency_max_hz: float = 500.0   # the paper's figures are band-limited to 500 Hz
     green: str = "paper"              # "paper": eq. 4 and Table 1; "exact": Lamb's problem (beyond the paper);
@@ -80,15 +151,35 @@ class SoilModel:
     richardson: bool = False          # extrapolate the subdisk mesh to zero cell size (mesh-converged)
 
     def ground(self, soil):
-        """The soil model (:class:`urva_exudyn.soil.GroundModel`) of these options for ``soil``;
-        ``green`` applies to a homogeneous soil, a layered one has its own Green's function."""
-        from .soil import LayeredSoil, ground_model
+        """The soil model of these options for ``soil``.
+
+        Parameters
+        ----------
+        soil : urva_exudyn.soil.Soil or urva_exudyn.soil.LayeredSoil
+            The ground; ``green`` applies to a homogeneous soil, a layered one
+            has its own Green's function.
+
+        Returns
+        -------
+        urva_exudyn.soil.GroundModel
+        """
         green = None if isinstance(soil, LayeredSoil) else self.green
         return ground_model(soil, green, self_term=self.self_term, richardson=self.richardson,
                             coupling=self.coupling)
 
 
 def soil_model_from_table(table: Table) -> SoilModel:
+    """Read a ``[soil_model]`` table.
+
+    Parameters
+    ----------
+    table : urva_exudyn.tomlio.Table
+        The table (keys of :class:`SoilModel`; missing keys keep the defaults).
+
+    Returns
+    -------
+    SoilModel
+    """
     d = SoilModel()
     model = SoilModel(frequency_max_hz=table.positive("frequency_max_hz", d.frequency_max_hz),
                       green=table.string("green", d.green, choices=("paper", "exact")),
@@ -102,22 +193,45 @@ def soil_model_from_table(table: Table) -> SoilModel:
 
 @dataclass(frozen=True)
 class Scenario:
-    """Everything one run needs, in SI units, checked on load."""
+    """Everything one run needs, in SI units, checked on load (:func:`load_scenario`).
+
+    Attributes
+    ----------
+    track : urva_exudyn.track_data.Track
+        Rail and sleeper supports.
+    vehicle : urva_exudyn.vehicle.Vehicle
+        Bodies, suspensions and contact wheels.
+    soil : urva_exudyn.soil.Soil or urva_exudyn.soil.LayeredSoil
+        The ground.
+    conditions : Conditions
+        Speed, tyre, step and wheel radius.
+    simulation : urva_exudyn.passby.PassBySettings
+        Time steps and record span of the pass-by.
+    irregularities : tuple of urva_exudyn.rail_profile.RailProfile
+        Rail-head profiles besides the step (``[[irregularity]]``).
+    receivers : tuple of Receiver
+        Ground points.
+    receptance_sleepers : int or None
+        Sleepers of the track used for receptance work (None: as given).
+    source : str
+        The scenario file read.
+    soil_model : SoilModel
+        How the soil stage is computed.
+    """
 
     track: Track
-    vehicle: object               # urva_exudyn.vehicle.Vehicle
-    soil: object                  # urva_exudyn.soil.Soil or urva_exudyn.soil.LayeredSoil
+    vehicle: Vehicle
+    soil: Soil | LayeredSoil
     conditions: Conditions
-    simulation: object            # urva_exudyn.passby.PassBySettings
-    irregularities: tuple         # extra rail-head profiles ([[irregularity]]), besides the step
+    simulation: PassBySettings
+    irregularities: tuple[RailProfile, ...]   # besides the step
     receivers: tuple[Receiver, ...]
     receptance_sleepers: int | None
     source: str
     soil_model: SoilModel = SoilModel()
 
-    def rail_profile(self):
+    def rail_profile(self) -> RailProfile:
         """The rail-head geometry: the step of ``[conditions]`` plus every ``[[irregularity]]``."""
-        from .rail_profile import ProfileSum, SmoothRail, step_profile
         c = self.conditions
         parts = [p for p in (step_profile(c.step_position_m, c.step_height_m, c.step_length_m),
                              *self.irregularities) if not isinstance(p, SmoothRail)]
@@ -126,20 +240,50 @@ class Scenario:
         return parts[0] if len(parts) == 1 else ProfileSum(tuple(parts))
 
     def with_conditions(self, **values) -> "Scenario":
-        """A copy with some conditions replaced (keys of :class:`Conditions`)."""
-        import dataclasses
+        """A copy with some conditions replaced.
+
+        Parameters
+        ----------
+        **values
+            New values for fields of :class:`Conditions` (SI units, e.g. ``speed_m_s=8.3``).
+
+        Returns
+        -------
+        Scenario
+        """
         return dataclasses.replace(self, conditions=dataclasses.replace(self.conditions, **values))
 
 
 def default_scenario_path() -> Path:
-    """The built-in default scenario (Haeren track and soil, T2000 bogie, 1 mm x 5 mm step)."""
+    """The path of the built-in default scenario (Haeren track and soil, T2000 bogie, 1 mm x 5 mm step).
+
+    Returns
+    -------
+    pathlib.Path
+    """
     from .builtin import DEFAULT_SCENARIO_NAME, builtin_path
     return builtin_path(DEFAULT_SCENARIO_NAME)
 
 
 def parse_overrides(items: list[str] | None) -> dict[str, object]:
-    """``["a.b=1.5", "c=text"]`` -> ``{"a.b": 1.5, "c": "text"}``; values are TOML literals
-    (numbers, true/false, "strings", [lists]) and fall back to plain strings."""
+    """Parse ``--set`` items: ``["a.b=1.5", "c=text"]`` -> ``{"a.b": 1.5, "c": "text"}``.
+
+    Parameters
+    ----------
+    items : list of str or None
+        ``KEY=VALUE`` items with dotted keys; values are TOML literals (numbers,
+        true/false, "strings", [lists]) and fall back to plain strings.
+
+    Returns
+    -------
+    dict
+        Dotted key -> value.
+
+    Raises
+    ------
+    InputError
+        An item without ``=`` or without a key.
+    """
     overrides: dict[str, object] = {}
     for item in items or ():
         key, sep, text = item.partition("=")
@@ -157,7 +301,27 @@ def parse_overrides(items: list[str] | None) -> dict[str, object]:
 
 def load_scenario(path: str | Path | None = None, overrides: dict[str, object] | list[str] | None = None
                   ) -> Scenario:
-    """Read a scenario file (the built-in default when ``path`` is None) and apply overrides."""
+    """Read a scenario file and apply overrides.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        The scenario TOML; None: the built-in default (:func:`default_scenario_path`).
+    overrides : dict or list of str, optional
+        Values to replace, by dotted key (``{"conditions.speed_m_s": 8.3}``) or as
+        ``--set`` items (``["conditions.speed_m_s=8.3"]``).  A part key given a
+        string (``vehicle="t2000_tram.toml"``) reads that part file instead.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    InputError
+        A file that cannot be read, an unknown key (with the closest known
+        keys), or a value of the wrong type or out of range.
+    """
     path = Path(path) if path is not None else default_scenario_path()
     if isinstance(overrides, list):
         overrides = parse_overrides(overrides)
@@ -212,11 +376,6 @@ def _parse(tree: dict, texts: dict, path: Path, context: ReadContext) -> _Parsed
             return context.sub_table(value, part_source, name, part_text)
         return root.table(name, required=True)
 
-    from .irregularity import profile_from_table
-    from .passby import passby_settings_from_table
-    from .soil import soil_from_table
-    from .vehicle import vehicle_from_table
-
     track_table = part_table("track")
     track = track_from_table(track_table)
     track_table.finish()
@@ -265,10 +424,22 @@ def _receivers(root: Table, conditions: Conditions, track: Track) -> tuple[Recei
 
 
 def off_track_problem(track: Track, y_m: float) -> str | None:
-    """Why a ground point ``y_m`` from the centreline cannot be a receiver (it lies on the track), or None.
+    """Why a ground point cannot be a receiver (it lies on the track), or None.
 
     The soil model's receivers lie on the ground surface beside the sleepers:
     more than half a sleeper length from the track centreline.
+
+    Parameters
+    ----------
+    track : urva_exudyn.track_data.Track
+        The track (its sleeper length).
+    y_m : float
+        Distance of the point from the track centreline (m).
+
+    Returns
+    -------
+    str or None
+        The reason, or None when the point is a valid receiver.
     """
     half = track.sleeper_length_m / 2
     if abs(y_m) <= half:
@@ -319,8 +490,24 @@ def _set_dotted(tree: dict, key: str, value) -> str:
 
 
 def load_track_or_scenario(path: str | Path | None) -> tuple[Track, int | None]:
-    """The track of a track file or of a scenario (the default scenario when None),
-    with the sleeper count to use for receptance work (None: as given)."""
+    """The track of a track file or of a scenario.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path or None
+        A track file (``[rail]``, ``[supports]``) or a scenario; None: the default scenario.
+
+    Returns
+    -------
+    track : urva_exudyn.track_data.Track
+    sleepers : int or None
+        The sleeper count to use for receptance work (None: as given).
+
+    Raises
+    ------
+    InputError
+        A file that is neither a track file nor a scenario.
+    """
     if path is None:
         scenario = load_scenario(None)
         return scenario.track, scenario.receptance_sleepers
@@ -331,6 +518,5 @@ def load_track_or_scenario(path: str | Path | None) -> tuple[Track, int | None]:
     if "supports" not in data:
         raise InputError("is neither a track file ([rail], [supports]) nor a scenario (track = ...)",
                          source=str(path))
-    from .track import load_track
     from .track_receptance import RECEPTANCE_SLEEPERS
     return load_track(path), RECEPTANCE_SLEEPERS
