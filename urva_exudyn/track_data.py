@@ -449,8 +449,8 @@ def track_from_table(table: Table) -> Track:
     sup_t.finish()
 
     sl_t = table.table("sleeper")
-    width = sl_t.positive("width_m", 0.24)
-    length = sl_t.positive("length_m", 2.6)
+    width = sl_t.positive("width_m", Track.sleeper_width_m)
+    length = sl_t.positive("length_m", Track.sleeper_length_m)
     sl_t.nonnegative("height_m", 0.14)  # documented in the file; not used by the 2D track model
     sl_t.finish()
     if all(s.missing for s in supports):
