@@ -421,7 +421,7 @@ def track_from_table(table: Table) -> Track:
     """
     rail = _rail_from_table(table.table("rail"))
     sup_t = table.table("supports", required=True)
-    spacing = sup_t.positive("spacing_m", 0.72)
+    spacing = sup_t.positive("spacing_m", Track.nominal_spacing_m)
     defaults = {
         "k_pad_n_per_m": sup_t.positive("k_pad_n_per_m"),
         "k_ballast_n_per_m": sup_t.positive("k_ballast_n_per_m"),
@@ -429,7 +429,7 @@ def track_from_table(table: Table) -> Track:
     }
     for element in ("pad", "ballast"):
         defaults.update(_damping_from_table(sup_t, element))
-    elements_per_bay = sup_t.integer("elements_per_bay", 2, minimum=1, maximum=64)
+    elements_per_bay = sup_t.integer("elements_per_bay", Track.elements_per_bay, minimum=1, maximum=64)
     if sup_t.has("positions_m"):
         if sup_t.has("count"):
             raise sup_t.error("count", "give either positions_m or count, not both")
