@@ -35,7 +35,7 @@ from .track_data import (DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, GRAVITY_M_S2, RAIL_TH
 __all__ = [  # the track as data, re-exported, and its Exudyn build
     "DEFAULT_LOSS_FACTOR_FREQUENCY_HZ", "GRAVITY_M_S2", "RAIL_THEORIES", "SUPPORT_FIELDS", "Rail", "Support", "Track",
     "load_track", "track_from_table", "RailInterpolation", "hermite_shape", "lagrange_shape", "TrackModel",
-    "build_track", "LinearisedTrack", "linearised_matrices", "new_system",
+    "build_track", "hanging_ballast_force", "LinearisedTrack", "linearised_matrices", "new_system",
 ]
 
 #: drawing (Exudyn graphics only): the rail is a band this high centred on its axis (y = 0), its head at
@@ -223,6 +223,31 @@ def _viscous_equivalent(damping: float, loss_factor: float, stiffness: float, fr
     return loss_factor * stiffness / (2 * np.pi * frequency_hz)
 
 
+def hanging_ballast_force(gap_m: float):
+    """The spring-force user function of a hanging sleeper's ballast (``Support.ballast_gap_m``).
+
+    Exudyn's ``CoordinateSpringDamper`` force is k (u - offset) + d v with u the
+    sleeper's upward displacement (ground marker first).  With a gap g the
+    ballast touches only for u < -g, and then pushes, never pulls:
+    f = min(0, k (u + g) + d v) for u < -g, else 0.
+
+    Parameters
+    ----------
+    gap_m : float
+        The gap g between the sleeper at rest and the ballast, m (> 0).
+
+    Returns
+    -------
+    callable
+        ``f(mbs, t, itemNumber, u, v, k, d, offset)`` -> force, N.
+    """
+    def force(mbs, t, item, u, v, k, d, offset):
+        if u >= -gap_m:
+            return 0.0
+        return min(0.0, k * (u + gap_m) + d * v)
+    return force
+
+
 def build_track(mbs, track: Track, *, gravity_m_s2: float = GRAVITY_M_S2,
                 loss_factor_frequency_hz: float | None = DEFAULT_LOSS_FACTOR_FREQUENCY_HZ) -> TrackModel:
     """Add the rail, railpads, sleepers and ballast of ``track`` to the Exudyn system ``mbs``.
@@ -240,7 +265,9 @@ def build_track(mbs, track: Track, *, gravity_m_s2: float = GRAVITY_M_S2,
     cycle at ``loss_factor_frequency_hz``: c = eta k / (2 pi f) for a pad or
     the ballast, bending (and shear) damping eta EI / (2 pi f) (eta kGA /
     (2 pi f)) for the rail.  ``None`` leaves them out, for a receptance that
-    takes them as complex stiffnesses instead.
+    takes them as complex stiffnesses instead.  A hanging sleeper
+    (``Support.ballast_gap_m`` > 0) gets a ballast that acts in compression
+    only, past the gap (:func:`hanging_ballast_force`).
     """
     from exudyn.itemInterface import (CoordinateConstraint, CoordinateSpringDamper, LoadCoordinate,
                                       MarkerNodeCoordinate, Node1D, NodePointGround, ObjectMass1D)
@@ -280,10 +307,13 @@ def build_track(mbs, track: Track, *, gravity_m_s2: float = GRAVITY_M_S2,
             markerNumbers=[sleeper_marker, rail_marker], stiffness=support.k_pad_n_per_m,
             damping=_viscous_equivalent(support.c_pad_n_s_per_m, support.pad_loss_factor,
                                         support.k_pad_n_per_m, loss_factor_frequency_hz))))
+        ballast_damping = _viscous_equivalent(support.c_ballast_n_s_per_m, support.ballast_loss_factor,
+                                              support.k_ballast_n_per_m, loss_factor_frequency_hz)
+        gap = {"springForceUserFunction": hanging_ballast_force(support.ballast_gap_m)} \
+            if support.ballast_gap_m > 0 else {}
         ballasts.append(mbs.AddObject(CoordinateSpringDamper(
             markerNumbers=[ground_marker, sleeper_marker], stiffness=support.k_ballast_n_per_m,
-            damping=_viscous_equivalent(support.c_ballast_n_s_per_m, support.ballast_loss_factor,
-                                        support.k_ballast_n_per_m, loss_factor_frequency_hz))))
+            damping=ballast_damping, **gap)))
         if gravity_m_s2:
             mbs.AddLoad(LoadCoordinate(markerNumber=sleeper_marker,
                                        load=-support.sleeper_mass_kg * gravity_m_s2))

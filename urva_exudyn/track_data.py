@@ -11,6 +11,7 @@ voided sleeper) can be given.  :mod:`urva_exudyn.track` builds it in Exudyn
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -178,11 +179,18 @@ class Support:
         No support here (a voided or removed sleeper).
     pad_loss_factor, ballast_loss_factor : float
         Hysteretic loss factors, k (1 + i eta), instead of the viscous dampers.
+    ballast_gap_m : float
+        A hanging sleeper: the gap between the sleeper at rest and the ballast, m
+        (>= 0; 0: the ballast always touches).  The ballast spring-damper then
+        acts only in compression, once the sleeper has moved down by the gap
+        (a unilateral contact, nonlinear: the time-domain pass-by takes it; the
+        linearised track and the receptance see the sleeper hanging, without ballast).
 
     Raises
     ------
     InputError
-        A pad or ballast with both a viscous damping and a loss factor.
+        A pad or ballast with both a viscous damping and a loss factor, or a
+        negative or non-finite gap.
     """
 
     position_m: float
@@ -194,8 +202,12 @@ class Support:
     missing: bool = False
     pad_loss_factor: float = 0.0
     ballast_loss_factor: float = 0.0
+    ballast_gap_m: float = 0.0
 
     def __post_init__(self):
+        if not (math.isfinite(self.ballast_gap_m) and self.ballast_gap_m >= 0):
+            raise InputError("must be a finite number >= 0 (m)", field="supports.ballast_gap_m",
+                             value=self.ballast_gap_m)
         for element, viscous, loss in (("pad", self.c_pad_n_s_per_m, self.pad_loss_factor),
                                        ("ballast", self.c_ballast_n_s_per_m, self.ballast_loss_factor)):
             if viscous and loss:
@@ -401,7 +413,9 @@ def track_from_table(table: Table) -> Track:
     ``count`` (regular layout, sleepers at whole multiples of the spacing from
     x = 0) or ``positions_m`` (any layout).  ``[[supports.override]]`` entries
     change one sleeper, by ``index``: an absolute value (``k_ballast_n_per_m``),
-    a factor (``k_ballast_scale = 0.1``) or ``missing = true``.
+    a factor (``k_ballast_scale = 0.1``), ``missing = true``, or a hanging
+    sleeper's ``ballast_gap_m`` (the ballast touches once the sleeper has moved
+    down by it).
 
     Parameters
     ----------
@@ -508,6 +522,8 @@ def _apply_override(supports: list[Support], over: Table) -> list[Support]:
     changes: dict = {}
     if over.boolean("missing", False):
         changes["missing"] = True
+    if over.has("ballast_gap_m"):
+        changes["ballast_gap_m"] = over.nonnegative("ballast_gap_m")
     for element in ("pad", "ballast"):
         viscous, loss = f"c_{element}_n_s_per_m", f"{element}_loss_factor"
         if over.has(viscous) and over.has(loss):

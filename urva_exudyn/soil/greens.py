@@ -15,7 +15,10 @@ Readings of the paper used here (each checked numerically against an independent
   gamma = 12/13, delta_phi = pi/4 (given by the paper for nu = 1/3 and used by
   it for Haeren's nu = 0.28).
 * Constant-Q material damping exp(-pi eta f r / Cr) on every term at distance
-  r from the source (r, not r*: the paper does not say which).
+  r from the source (r, not r*: the paper does not say which).  A soil with
+  another damping law (``Soil.damping_law``: a frequency-independent
+  attenuation exp(-alpha r), or Q(f) = Q0 (f / f0)^n) gets exp(-alpha(f) r)
+  instead (:func:`attenuation_per_m`), on the same distance r.
 """
 from __future__ import annotations
 
@@ -27,7 +30,7 @@ import numpy as np
 from .params import Soil
 
 __all__ = ["DISK_DAMPING_COEFFICIENT", "GreensConstants", "PAPER_CONSTANTS", "disk_static_stiffness",
-           "disk_compliance", "material_damping", "disk_propagation", "disk_green"]
+           "disk_compliance", "attenuation_per_m", "material_damping", "disk_propagation", "disk_green"]
 
 #: Radiation-damping coefficient of eq. 3 (the exact low-frequency value is 0.786).
 DISK_DAMPING_COEFFICIENT = 0.74
@@ -99,8 +102,31 @@ def disk_compliance(frequency_hz, radius_m, soil: Soil):
     return 1.0 / (disk_static_stiffness(r0, soil) * (1.0 + 1j * DISK_DAMPING_COEFFICIENT * a0))
 
 
+def attenuation_per_m(frequency_hz, soil: Soil):
+    """alpha(f) of the material damping exp(-alpha r) under the soil's damping law, 1/m.
+
+    ``constant_q`` (the paper's, section 3.1): alpha = pi eta f / Cr;
+    ``constant_alpha``: the soil's ``attenuation_per_m`` at every frequency;
+    ``power_q``: Q(f) = Q0 (f / f0)^n, alpha = pi f / (Q(f) Cr)
+    (:data:`urva_exudyn.soil.params.DAMPING_LAWS`).
+
+    Parameters
+    ----------
+    frequency_hz : float or array_like
+        Frequency f, Hz (>= 0).
+    soil : Soil
+        The halfspace (its damping law, loss factor and Rayleigh speed Cr).
+
+    Returns
+    -------
+    numpy.ndarray
+        alpha(f), 1/m.
+    """
+    return soil.attenuation_rate_per_m(frequency_hz)
+
+
 def material_damping(distance_m, frequency_hz, soil: Soil):
-    """exp(-alpha r) with alpha = pi eta f / Cr (constant-Q damping, section 3.1).
+    """exp(-alpha r): alpha = pi eta f / Cr for constant Q (section 3.1), else the soil's law.
 
     The factor that :func:`disk_propagation` applies with ``damping=True``.
 
@@ -119,6 +145,8 @@ def material_damping(distance_m, frequency_hz, soil: Soil):
         The amplitude factor (dimensionless, <= 1).
     """
     f = np.asarray(frequency_hz, dtype=float)
+    if not soil.constant_q:
+        return np.exp(-attenuation_per_m(f, soil) * np.asarray(distance_m, dtype=float))
     return np.exp(-np.pi * soil.loss_factor * f * np.asarray(distance_m, dtype=float)
                   / soil.c_rayleigh_m_s)
 
@@ -147,7 +175,8 @@ def disk_propagation(distance_m, frequency_hz, radius_m, soil: Soil,
     constants : GreensConstants
         beta, beta', gamma, delta_phi of eq. 5 (default the paper's).
     damping : bool
-        Apply the material damping exp(-pi eta f r / Cr).
+        Apply the material damping exp(-alpha(f) r) of the soil's damping law
+        (exp(-pi eta f r / Cr) for constant Q).
 
     Returns
     -------
@@ -165,8 +194,10 @@ def disk_propagation(distance_m, frequency_hz, radius_m, soil: Soil,
         far_factor = two_r0_pi / np.sqrt(constants.beta * c_r * r_bar)
     near = two_r0_pi / r
     amplitude = np.where(r * f <= constants.beta * c_r, near, np.sqrt(f) * far_factor)
-    if damping:
+    if damping and soil.constant_q:
         amplitude = amplitude * np.exp((-np.pi * soil.loss_factor / c_r) * f * r)
+    elif damping:
+        amplitude = amplitude * np.exp(-attenuation_per_m(f, soil) * r)
     # phase (Table 1, second row) on r* (eq. 6)
     r_star = r - two_r0_pi
     omega = 2.0 * np.pi * f

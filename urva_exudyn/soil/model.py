@@ -410,7 +410,8 @@ def ground_model(soil, green: str | None = None, **options) -> GroundModel:
     ------
     InputError
         An unknown ``green``, a ``green`` other than "layered" for a layered
-        soil, a ``soil`` of another type, an unknown ``self_term``, or
+        soil, "exact" or "layered" for a soil whose damping law is not constant Q,
+        a ``soil`` of another type, an unknown ``self_term``, or
         ``coupling`` with ``richardson``.
     """
     from .layered import LayeredSoil, halfspace_profile
@@ -427,6 +428,9 @@ def ground_model(soil, green: str | None = None, **options) -> GroundModel:
     if not isinstance(soil, Soil):
         raise InputError("must be a Soil, a LayeredSoil or a GroundModel", field="soil",
                          value=type(soil).__name__)
+    if green in ("exact", "layered") and not soil.constant_q:
+        raise InputError(f"the {green} Green's function takes constant-Q damping only; damping_law = "
+                         f"\"{soil.damping_law}\" needs green = \"paper\"", field="green", value=green)
     if green == "exact":
         return GroundModel(LambGreen(soil), **options)
     if green == "layered":

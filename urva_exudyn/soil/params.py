@@ -1,7 +1,9 @@
 """Soil parameters of a homogeneous halfspace (paper section 3.2, eq. 12-14).
 
 A soil is given by its density, its compression and shear wave speeds and a
-loss factor (eta = 1/Q).  The Rayleigh speed is either given (the paper uses
+material damping law: the paper's constant Q (loss factor eta = 1/Q, the
+default), a frequency-independent attenuation exp(-alpha r), or a Q that
+follows a power law of frequency, Q(f) = Q0 (f / f0)^n (:data:`DAMPING_LAWS`).  The Rayleigh speed is either given (the paper uses
 the measured Cr = 156 m/s at Haeren) or taken from the root of the Rayleigh
 equation (eq. 13, read with kappa = Cr/Cs: the paper misprints kappa^2 = Cr/Cs).
 """
@@ -10,16 +12,28 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import InputError
 from ..tomlio import Table
 
-__all__ = ["MAX_SPEED_RATIO", "poisson_ratio_from_speed_ratio", "rayleigh_ratio", "speed_ratio_from_rayleigh",
+__all__ = ["MAX_SPEED_RATIO", "DAMPING_LAWS", "DEFAULT_Q_REFERENCE_HZ", "MAX_Q_EXPONENT", "poisson_ratio_from_speed_ratio", "rayleigh_ratio", "speed_ratio_from_rayleigh",
            "Soil", "soil_from_speeds", "homogeneous_soil_from_table"]
 
 #: Largest Cs/Cp for a non-negative Poisson ratio (eq. 12 gives nu = 0 at chi = 1/sqrt(2)).
 MAX_SPEED_RATIO = 1.0 / math.sqrt(2.0)
+
+#: The material damping laws of a homogeneous soil, alpha(f) the attenuation rate in exp(-alpha r):
+#: ``constant_q`` alpha = pi eta f / Cr (section 3.1, the paper's); ``constant_alpha`` alpha =
+#: ``attenuation_per_m``, the same at every frequency; ``power_q`` Q(f) = Q0 (f / f0)^n with Q0 = 1/eta,
+#: f0 = ``q_reference_hz`` and n = ``q_exponent``, i.e. alpha = pi eta f0^n f^(1-n) / Cr.
+DAMPING_LAWS = ("constant_q", "constant_alpha", "power_q")
+#: Reference frequency f0 of the ``power_q`` law when none is given, Hz.
+DEFAULT_Q_REFERENCE_HZ = 50.0
+#: Largest |n| of the ``power_q`` law: alpha = pi eta f0^n f^(1-n) / Cr stays finite at f = 0 for n <= 1
+#: (n = 1 is a frequency-independent attenuation, n = 0 constant Q).
+MAX_Q_EXPONENT = 1.0
 
 
 def poisson_ratio_from_speed_ratio(chi: float) -> float:
@@ -106,7 +120,10 @@ class Soil:
 
     ``c_rayleigh_m_s`` is the Rayleigh speed that the Green's functions use
     (Table 1); ``loss_factor`` is eta = 1/Q of the constant-Q material damping
-    exp(-pi eta f r / Cr) (section 3.1).
+    exp(-pi eta f r / Cr) (section 3.1), the default ``damping_law``.  The
+    other laws (:data:`DAMPING_LAWS`) change the attenuation of the paper's
+    Green's functions (:func:`urva_exudyn.soil.greens.attenuation_per_m`);
+    the exact and layered Green's functions take constant Q only.
 
     Attributes
     ----------
@@ -120,12 +137,21 @@ class Soil:
         eta = 1/Q in [0, 1), dimensionless.
     source : str
         Where it comes from (a file name), for messages.
+    damping_law : str
+        One of :data:`DAMPING_LAWS` (default ``constant_q``, the paper's).
+    attenuation_per_m : float
+        alpha of the ``constant_alpha`` law, 1/m (>= 0; unused by the other laws).
+    q_exponent : float
+        n of the ``power_q`` law, dimensionless, in [-1, 1] (unused by the other laws).
+    q_reference_hz : float
+        f0 of the ``power_q`` law, Hz (> 0), where Q(f0) = 1/eta.
 
     Raises
     ------
     InputError
         A value that is not finite and positive, Cs >= Cp / sqrt 2, Cr >= Cs,
-        or a loss factor outside [0, 1).
+        a loss factor outside [0, 1), an unknown damping law, a negative
+        attenuation, an exponent outside [-1, 1] or a reference frequency <= 0.
     """
 
     density_kg_m3: float
@@ -134,10 +160,60 @@ class Soil:
     c_rayleigh_m_s: float
     loss_factor: float
     source: str = ""
+    damping_law: str = "constant_q"
+    attenuation_per_m: float = 0.0
+    q_exponent: float = 0.0
+    q_reference_hz: float = DEFAULT_Q_REFERENCE_HZ
 
     def __post_init__(self):
         _check_soil(self.density_kg_m3, self.c_p_m_s, self.c_s_m_s, self.c_rayleigh_m_s,
                     self.loss_factor, source=self.source or None)
+        _check_damping_law(self.damping_law, self.attenuation_per_m, self.q_exponent, self.q_reference_hz,
+                           source=self.source or None)
+
+    @property
+    def constant_q(self) -> bool:
+        """True for the paper's constant-Q damping (the only law of the exact and layered Green's functions)."""
+        return self.damping_law == "constant_q"
+
+    def quality_factor_at(self, frequency_hz):
+        """Q(f) of the damping law: pi f / (alpha(f) Cr) (inf where alpha = 0).
+
+        Parameters
+        ----------
+        frequency_hz : float or array_like
+            Frequency f, Hz (> 0).
+
+        Returns
+        -------
+        numpy.ndarray
+            Q(f), dimensionless.
+        """
+        f = np.asarray(frequency_hz, dtype=float)
+        alpha = self.attenuation_rate_per_m(f)
+        with np.errstate(divide="ignore"):
+            return np.where(alpha > 0, np.pi * f / (np.where(alpha > 0, alpha, 1.0) * self.c_rayleigh_m_s), np.inf)
+
+    def attenuation_rate_per_m(self, frequency_hz):
+        """alpha(f) of exp(-alpha r), the material damping of the damping law (:data:`DAMPING_LAWS`), 1/m.
+
+        Parameters
+        ----------
+        frequency_hz : float or array_like
+            Frequency f, Hz (>= 0).
+
+        Returns
+        -------
+        numpy.ndarray
+            alpha(f), 1/m, of the shape of ``frequency_hz``.
+        """
+        f = np.asarray(frequency_hz, dtype=float)
+        if self.damping_law == "constant_alpha":
+            return np.full(f.shape, float(self.attenuation_per_m))
+        if self.damping_law == "power_q":
+            n, f0 = self.q_exponent, self.q_reference_hz
+            return (np.pi * self.loss_factor * f0 ** n / self.c_rayleigh_m_s) * np.power(np.abs(f), 1.0 - n)
+        return (np.pi * self.loss_factor / self.c_rayleigh_m_s) * f
 
     @property
     def speed_ratio(self) -> float:
@@ -204,9 +280,27 @@ def _check_soil(rho, c_p, c_s, c_r, eta, *, source=None, fields=None):
         raise bad("loss_factor", eta, "must be a finite number in [0, 1)")
 
 
+def _check_damping_law(law, alpha, n, f0, *, source=None, fields=None):
+    fields = fields or {}
+
+    def bad(name, value, problem):
+        return InputError(problem, source=source, field=fields.get(name, name), value=value)
+
+    if law not in DAMPING_LAWS:
+        raise bad("damping_law", law, f"must be one of {', '.join(DAMPING_LAWS)}")
+    if not (isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha >= 0):
+        raise bad("attenuation_per_m", alpha, "must be a finite number >= 0 (1/m)")
+    if not (isinstance(n, (int, float)) and math.isfinite(n) and abs(n) <= MAX_Q_EXPONENT):
+        raise bad("q_exponent", n, f"must be a finite number in [-{MAX_Q_EXPONENT:g}, {MAX_Q_EXPONENT:g}]")
+    if not (isinstance(f0, (int, float)) and math.isfinite(f0) and f0 > 0):
+        raise bad("q_reference_hz", f0, "must be a finite number > 0 (Hz)")
+
+
 def soil_from_speeds(density_kg_m3: float, c_p_m_s: float, c_s_m_s: float | None = None, *,
                      c_rayleigh_m_s: float | None = None, loss_factor: float = 0.0,
-                     quality_factor: float | None = None, source: str = "") -> Soil:
+                     quality_factor: float | None = None, source: str = "", damping_law: str = "constant_q",
+                     attenuation_per_m: float = 0.0, q_exponent: float = 0.0,
+                     q_reference_hz: float = DEFAULT_Q_REFERENCE_HZ) -> Soil:
     """A soil from rho and two of the three wave speeds (eq. 12-14).
 
     Without ``c_rayleigh_m_s`` it is Cs times the root of eq. 13; without
@@ -230,6 +324,8 @@ def soil_from_speeds(density_kg_m3: float, c_p_m_s: float, c_s_m_s: float | None
         Q > 1 (dimensionless); overrides ``loss_factor``.
     source : str
         Where the values come from, for messages.
+    damping_law, attenuation_per_m, q_exponent, q_reference_hz
+        The material damping law and its parameters (:class:`Soil`).
 
     Returns
     -------
@@ -273,7 +369,8 @@ def soil_from_speeds(density_kg_m3: float, c_p_m_s: float, c_s_m_s: float | None
                              source=source or None, field="c_s_m_s", value=c_s_m_s)
         c_rayleigh_m_s = c_s_m_s * rayleigh_ratio(c_s_m_s / c_p_m_s)
     return Soil(float(density_kg_m3), float(c_p_m_s), float(c_s_m_s), float(c_rayleigh_m_s),
-                float(loss_factor), source)
+                float(loss_factor), source, damping_law, float(attenuation_per_m), float(q_exponent),
+                float(q_reference_hz))
 
 
 def homogeneous_soil_from_table(table: Table) -> Soil:
@@ -283,6 +380,10 @@ def homogeneous_soil_from_table(table: Table) -> Soil:
     ``c_rayleigh_m_s`` (at least one; a missing Cr comes from eq. 13, a missing
     Cs from eq. 13 inverted), and one of ``quality_factor`` (Q > 1) or
     ``loss_factor`` (eta in [0, 1)); neither means no material damping.
+    ``damping_law`` (:data:`DAMPING_LAWS`, default ``constant_q``) with
+    ``attenuation_per_m`` (``constant_alpha``) or ``q_exponent`` and
+    ``q_reference_hz`` (``power_q``, Q(f) = Q0 (f / f0)^n with Q0 the
+    ``quality_factor``).
 
     Parameters
     ----------
@@ -308,6 +409,15 @@ def homogeneous_soil_from_table(table: Table) -> Soil:
                           table.data["loss_factor"])
     q = table.number("quality_factor", None, minimum=1.0, exclusive_minimum=True)
     eta = table.number("loss_factor", 0.0, minimum=0.0, maximum=0.999)
+    law = table.string("damping_law", "constant_q", choices=DAMPING_LAWS)
+    alpha = table.number("attenuation_per_m", 0.0, minimum=0.0)
+    n = table.number("q_exponent", 0.0, minimum=-MAX_Q_EXPONENT, maximum=MAX_Q_EXPONENT)
+    f0 = table.positive("q_reference_hz", DEFAULT_Q_REFERENCE_HZ)
+    for key, needed_by in (("attenuation_per_m", "constant_alpha"), ("q_exponent", "power_q"),
+                           ("q_reference_hz", "power_q")):
+        if table.has(key) and law != needed_by:
+            raise table.error(key, f"belongs to damping_law = \"{needed_by}\" (this soil's law is \"{law}\")",
+                              table.data[key])
     table.finish()
     if c_s is None and c_r is None:
         raise table.error(None, "give c_s_m_s or c_rayleigh_m_s (two of the three wave speeds)")
@@ -319,7 +429,8 @@ def homogeneous_soil_from_table(table: Table) -> Soil:
 
     try:
         return soil_from_speeds(rho, c_p, c_s, c_rayleigh_m_s=c_r, loss_factor=eta,
-                                quality_factor=q, source=table.source)
+                                quality_factor=q, source=table.source, damping_law=law, attenuation_per_m=alpha,
+                                q_exponent=n, q_reference_hz=f0)
     except InputError as exc:
         name = exc.field or ""
         raise InputError(exc.problem, source=table.source, field=fields.get(name, name) or None,
