@@ -196,6 +196,9 @@ class Effect:
     needs_passby: bool = False
     parameters: tuple[Parameter, ...] = ()
     description: str = "no candidate effect: the base model"
+    #: what the effect cannot be told apart from with the run's sensors, and which measurement separates
+    #: them ("cannot be told apart from ...; separated by ..."), for the report
+    confused_with: str = ""
 
     def defaults(self) -> dict:
         return {p.name: p.default for p in self.parameters}

@@ -1,0 +1,391 @@
+"""Effects that act on the source (the vehicle and the wheel/rail contact): ``wheel_flat``,
+``rail_roughness``, ``other_wheels``.
+
+Part of the catalogue (:mod:`urva_exudyn.diagnosis.effects`, the public door:
+``effects.effect(name)`` and ``effects.CATALOGUE``); the signatures and
+parameters are documented there and in the README's diagnosis catalogue.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..rail_profile import FadedProfile, ProfileSum
+from .align import fractional_shift
+from .locate import delay_correlation, envelope, folded_peak_x_m, run_residual
+from .model import NONE, Effect, Parameter, record_key
+from .roughness import estimate_roughness
+
+__all__ = ["ROUGHNESS_SEED", "ROUGHNESS_PERIOD_M", "FADE_M", "FLAT_OFFSETS_M", "FLAT_MIN_SCORE",
+           "GROUP_GAP_M", "WheelFlat", "RailRoughness", "OtherWheels", "wheel_groups", "delayed"]
+
+ROUGHNESS_SEED = 1
+#: period of a roughness realisation, centred on the step: one rail, the same realisation in every run
+ROUGHNESS_PERIOD_M = 128.0
+#: roughness fades in over (a, b) m past the leading wheel's start (the static start needs a smooth rail)
+FADE_M = (0.02, 0.12)
+
+#: grid of the flat's centre relative to the located residual peak (m): the acceleration peaks when the
+#: wheel strikes the far end of the flat, a little after its centre met the rail
+FLAT_OFFSETS_M = (-0.03, -0.015, 0.0)
+#: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase reaches this
+#: (a 5-sigma peak); below it the run's flat is put where it strikes outside the simulated span
+FLAT_MIN_SCORE = 25.0
+#: contact wheels closer than this along the vehicle belong to one wheel group (a bogie), m
+GROUP_GAP_M = 4.0
+
+
+def _flat_radius_m(model) -> float:
+    sc = model.scenario
+    return sc.vehicle.leading_contact.wheel_radius_m or sc.conditions.wheel_radius_m
+
+
+@dataclass(frozen=True)
+class WheelFlat(Effect):
+    """``wheel_flat``: a flat on the leading contact wheel, striking once per revolution, 2 pi R apart,
+    all through the record.
+
+    The flat's depth ``depth_m`` is shared by all runs; its phase is not (a
+    wheel does not stop at the same angle every time): each run's impacts are
+    located in that run's own residual (:meth:`prepared`,
+    :func:`~urva_exudyn.diagnosis.locate.folded_peak_x_m`: the residual folded
+    over the period 2 pi R, vehicle channels if there are any, else the ground
+    channels nearest the track), like its alignment shift, for the fitted and
+    the held-out runs alike.  ``impact_offset_m`` (shared) is where the flat's
+    centre meets the rail relative to the located peak.  ``impact_x_m`` (an
+    instance field, not fitted) gives the phase instead: the first impact's
+    position from the step, one value for every run or a mapping run name ->
+    value (a virtual campaign's truth); a run with neither strikes first at
+    the step.
+    """
+
+    name: str = "wheel_flat"
+    stage: str = "source"
+    needs_passby: bool = True
+    parameters: tuple = (Parameter("depth_m", 5e-5, 1e-3, 3e-4, "m", log=True),
+                         Parameter("impact_offset_m", -0.05, 0.03, -0.015, "m"))
+    description: str = "a flat on the motor wheel: an impact once per revolution, all through the record"
+    confused_with: str = ("cannot be told apart from a rail-head defect (a joint, a squat) struck by the "
+                          "leading wheel when a run holds a single impact, nor, with ground sensors only, "
+                          "from rail_roughness's band levels; separated by records longer than 2 pi R "
+                          "(impacts that recur every wheel revolution, wherever the wheel is) and by an "
+                          "axle-box accelerometer (the impact in the wheel, not in the ground)")
+    #: the first impact per run, m along the track, located by prepared() (run name -> x)
+    phases_x_m: object = field(default=None, compare=False, repr=False)
+    #: given phases: the first impact's position from the step, m (one value, or run name -> value)
+    impact_x_m: object = field(default=None, compare=False)
+
+    def prepared(self, ev, fit_runs):
+        """Locate each run's impacts in its residual (all runs: the phase is each run's own nuisance)."""
+        phases = {}
+        for i, model in enumerate(ev.models):
+            res = run_residual(ev, i)
+            radius = _flat_radius_m(model)
+            channels = res.vehicle or res.ground[:1]
+            if not channels:
+                continue
+            speed = None if res.vehicle else model.scenario.soil.c_rayleigh_m_s if hasattr(
+                model.scenario.soil, "c_rayleigh_m_s") else None
+            x, score = folded_peak_x_m(model, res, channels, 2 * math.pi * radius, wave_speed_m_s=speed)
+            if score < FLAT_MIN_SCORE:
+                x = model.lead_path_m[1] + 0.1     # nothing seen: the first impact after the simulated span
+            phases[model.run.name] = float(x)
+        return dataclasses.replace(self, phases_x_m=phases)
+
+    def first_impact_x_m(self, model) -> float:
+        """The located (or given) first residual peak of a run, m along the track.
+
+        Parameters
+        ----------
+        model : RunModel
+            The run's model.
+
+        Returns
+        -------
+        float
+            x, m.
+        """
+        given = self.impact_x_m
+        if isinstance(given, dict) and model.run.name in given:
+            return model.scenario.conditions.step_position_m + float(given[model.run.name])
+        if isinstance(given, (int, float)):
+            return model.scenario.conditions.step_position_m + float(given)
+        if self.phases_x_m and model.run.name in self.phases_x_m:
+            return float(self.phases_x_m[model.run.name])
+        return model.scenario.conditions.step_position_m
+
+    def _tag(self) -> str:
+        given = self.impact_x_m
+        items = sorted(given.items()) if isinstance(given, dict) else given
+        phases = sorted(self.phases_x_m.items()) if self.phases_x_m else None
+        return f"{items!r}/{phases!r}"
+
+    def record_key(self, values):
+        return record_key(f"{self.name}#{self._tag()}", self.check(values))
+
+    def grid(self, model):
+        return [{"depth_m": d, "impact_offset_m": dx} for dx in FLAT_OFFSETS_M for d in (2e-4, 5e-4)]
+
+    def passby_inputs(self, model, values):
+        from ..wheel import FlattedWheel
+        wheel = model.scenario.vehicle.leading_contact
+        radius = _flat_radius_m(model)
+        offset = values["impact_offset_m"] if self.impact_x_m is None else 0.0
+        centre = self.first_impact_x_m(model) + offset
+        return {"wheel_geometry": {wheel.name: FlattedWheel(radius, values["depth_m"], centre / radius)}}
+
+    def _apply(self, model, values):
+        return model.from_passby(model.passby(self.record_key(values), **self.passby_inputs(model, values)))
+
+    def derived(self, values, model=None):
+        """The flat's chord length (m) and, for the run of ``model``, where its centre first meets the rail."""
+        if model is None:
+            return {}
+        radius = _flat_radius_m(model)
+        d = values["depth_m"]
+        out = {"length_m": 2.0 * math.sqrt(max(2 * radius * d - d * d, 0.0)),
+               "period_m": 2 * math.pi * radius}
+        if self.phases_x_m:
+            step = model.scenario.conditions.step_position_m
+            for name, x in sorted(self.phases_x_m.items()):
+                out[f"first_impact_x_m[{name}]"] = float(x + values["impact_offset_m"] - step)
+        return out
+
+
+@dataclass(frozen=True)
+class RailRoughness(Effect):
+    """``rail_roughness``: random rail-head roughness, PSD S0 n^-slope; its realisation estimated from the
+    fitted runs' vehicle sensors (:mod:`~urva_exudyn.diagnosis.roughness`), predicted for the held-out runs."""
+
+    name: str = "rail_roughness"
+    stage: str = "source"
+    needs_passby: bool = True
+    parameters: tuple = (Parameter("psd_level_m3", 1e-9, 1e-6, 3e-8, "m^3", log=True),
+                         Parameter("slope", 2.0, 4.0, 3.0, "-"))
+    description: str = ("random rail-head roughness over the whole track (its realisation estimated from "
+                        "the fitted runs' vehicle sensors)")
+    confused_with: str = ("cannot be told apart, with ground sensors only, from a wheel roughness or "
+                          "wheel flats (all raise the band levels alike; the realisation then falls back to "
+                          "band levels), nor, in one short run, from a local rail defect; separated by an "
+                          "axle-box accelerometer (the waveform, deconvolved into the rail's profile) and by a "
+                          "direct roughness measurement of the rail head (EN 15610 trolley)")
+    seed: int = ROUGHNESS_SEED     # realisation when there is no estimate (and for virtual measurements)
+    #: the realisation estimated from the fitted runs (:mod:`~urva_exudyn.diagnosis.roughness`), set by prepared()
+    estimate: object = field(default=None, compare=False, repr=False)
+    #: its maximum-likelihood PSD level, slope and noise scale, with standard deviations
+    likelihood: object = field(default=None, compare=False, repr=False)
+
+    def prepared(self, ev, fit_runs):
+        estimate = estimate_roughness(ev, fit_runs, fade_m=FADE_M)
+        if estimate is None:
+            return self
+        bounds = {p.name: (p.lower, p.upper) for p in self.parameters}
+        return dataclasses.replace(self, estimate=estimate, likelihood=estimate.hyperparameters(bounds))
+
+    @property
+    def refine(self):
+        # with a measured realisation the gap barely depends on S0 and slope: the likelihood sets them
+        return self.likelihood is None
+
+    def own_uncertainty(self, values):
+        if self.likelihood is None:
+            return None
+        return {p.name: self.likelihood[f"{p.name}_std"] for p in self.parameters}
+
+    def grid(self, model):
+        if self.likelihood is not None:
+            return [{p.name: self.likelihood[p.name] for p in self.parameters}]
+        return [{"psd_level_m3": s0, "slope": 3.0} for s0 in (1e-8, 1e-7)]
+
+    def record_key(self, values):
+        realisation = f"estimate {self.estimate.tag}" if self.estimate is not None else f"seed {self.seed}"
+        return record_key(f"{self.name}#{realisation}", self.check(values))
+
+    def passby_inputs(self, model, values):
+        sc = model.scenario
+        if self.estimate is not None:
+            faded = self.estimate.profile(values["psd_level_m3"], values["slope"], self.likelihood["noise_scale"])
+        else:
+            from ..rail_profile import Roughness
+            centre = sc.conditions.step_position_m
+            rough = Roughness(values["psd_level_m3"], values["slope"], self.seed, 0.02, 2.0,
+                              centre - ROUGHNESS_PERIOD_M / 2, centre + ROUGHNESS_PERIOD_M / 2)
+            start = max(w.x_start_m for w in model.base_passby.wheels)
+            faded = FadedProfile(rough, start + FADE_M[0], start + FADE_M[1])
+        return {"profile": ProfileSum((sc.rail_profile(), faded))}
+
+    def _apply(self, model, values):
+        return model.from_passby(model.passby(self.record_key(values), **self.passby_inputs(model, values)))
+
+    def derived(self, values, model=None):
+        n = np.linspace(0.5, 50.0, 20000)
+        s = values["psd_level_m3"] * n ** (-values["slope"])
+        out = {"rms_m": float(np.sqrt(np.sum(s) * (n[1] - n[0])))}
+        if self.estimate is not None:
+            like = self.likelihood
+            out.update({"estimated_rms_m": self.estimate.rms_m(values["psd_level_m3"], values["slope"],
+                                                               like["noise_scale"]),
+                        "estimated_from_channels": len(self.estimate.channels),
+                        "estimated_stretch_m": self.estimate.length_m,
+                        "noise_scale_likelihood": like["noise_scale"]})
+        return out
+
+
+
+def delayed(x: np.ndarray, delay_s: float, dt: float) -> np.ndarray:
+    """``x(t - delay)`` on the same grid, zero before the record (band-limited phase shift).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Signals, time on the last axis.
+    delay_s : float
+        The delay, s.
+    dt : float
+        The time step, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        The delayed signals.
+    """
+    return fractional_shift(x, -delay_s / dt, axis=-1)
+
+
+def wheel_groups(vehicle) -> list[tuple[float, ...]]:
+    """The vehicle's wheel groups (bogies): contact wheels closer than :data:`GROUP_GAP_M`, front first.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    list of tuple of float
+        Each group's wheel positions x_m (m, the vehicle's frame, +x forward), groups front first.
+    """
+    xs = sorted((b.x_m for b in vehicle.contact_bodies), reverse=True)
+    groups: list[list[float]] = []
+    for x in xs:
+        if groups and groups[-1][-1] - x < GROUP_GAP_M:
+            groups[-1].append(x)
+        else:
+            groups.append([x])
+    return [tuple(g) for g in groups]
+
+
+#: spacings searched for further wheel groups (m): 1-40 m (a tram's bogies are 8-15 m apart), 5 cm steps
+OTHER_WHEELS_SEARCH_M = np.arange(1.0, 40.0001, 0.05)
+#: how many located spacings start the fit
+OTHER_WHEELS_CANDIDATES = 3
+
+
+@dataclass(frozen=True)
+class OtherWheels(Effect):
+    """``other_wheels``: the rest of the vehicle, ``count`` further wheel groups ``spacing_m`` apart.
+
+    Group j (1 ... ``count``) passes ``j spacing_m`` behind the modelled vehicle
+    with ``load_ratio`` times its force: by linear superposition (the soil stage
+    is linear and time invariant, the track nearly so), the ground velocity
+    becomes ``v(t) + load_ratio sum_j v(t - j spacing / speed)``.  Equal
+    spacings fit a tram whose bogies are equally pitched (the example tram:
+    9 m); the vehicle sensors are left as they are (the other groups reach them
+    only through the car body, neglected).
+
+    The fit starts where the residual points (:meth:`prepared`): the fitted
+    runs' ground residuals are cross-correlated with their base events at the
+    delays of spacings 1-40 m (:data:`OTHER_WHEELS_SEARCH_M`), first as
+    energy envelopes (robust to a model-form error in the waveform), then as
+    signals near each envelope peak; the peaks' amplitudes are the load ratios.
+    When the scenario's vehicle is already a whole tram (two or more wheel
+    groups, :func:`wheel_groups`), the base model holds the rest of that
+    vehicle, and the effect is a further unit: its own located spacings, and
+    the tram's length plus one bogie pitch (a second unit of the same tram),
+    start the fit.
+    """
+
+    name: str = "other_wheels"
+    stage: str = "source"
+    needs_passby: bool = False
+    parameters: tuple = (Parameter("spacing_m", 1.0, 40.0, 9.0, "m"),
+                         Parameter("load_ratio", 0.2, 1.5, 1.0, "-"),
+                         Parameter("count", 1, 3, 1, "groups", integer=True))
+    description: str = "the rest of the tram: further wheel groups exciting the same track and ground"
+    confused_with: str = ("cannot be told apart from a second vehicle or an echo in the ground (a buried "
+                          "structure reflecting the event) arriving at the same delay, and with a single speed "
+                          "a spacing from a delay; separated by runs at two speeds (a wheel group's delay "
+                          "scales as 1/speed, an echo's does not) and by the vehicle's known bogie layout or "
+                          "a wheel detector on the rail")
+    #: starting points located in the fitted runs' residuals: (spacing_m, load_ratio) pairs, set by prepared()
+    located: tuple = field(default=(), compare=False)
+
+    def prepared(self, ev, fit_runs):
+        """Locate further wheel groups in the fitted runs' ground residuals (class docstring)."""
+        spacings = OTHER_WHEELS_SEARCH_M
+        env_sum, sig_sum, used = np.zeros(spacings.size), np.zeros(spacings.size), 0
+        for i in fit_runs:
+            model = ev.models[i]
+            res = run_residual(ev, i)
+            if not res.ground:
+                continue
+            delays = spacings / max(model.speed_m_s, 1e-9)
+            window = 0.05
+            env = dataclasses.replace(res, residual={k: np.sqrt(np.maximum(
+                envelope(v, res.rate_hz, window) - np.median(envelope(v, res.rate_hz, window)), 0.0))
+                for k, v in res.residual.items()},
+                base={k: np.sqrt(envelope(v, res.rate_hz, window)) for k, v in res.base.items()})
+            env_sum += delay_correlation(env, res.ground, delays)
+            sig_sum += delay_correlation(res, res.ground, delays)
+            used += 1
+        if not used:
+            return self
+        env_sum, sig_sum = env_sum / used, sig_sum / used
+        located = []
+        order = np.argsort(-env_sum)
+        for k in order:
+            s = spacings[k]
+            if env_sum[k] <= 0 or any(abs(s - q) < 1.5 for q, _ in located):
+                continue
+            near = np.flatnonzero(np.abs(spacings - s) <= 0.75)
+            best = near[int(np.argmax(sig_sum[near]))]
+            ratio = float(np.clip(sig_sum[best], 0.2, 1.5)) if sig_sum[best] > 0 else 1.0
+            located.append((float(spacings[best]), ratio))
+            if len(located) >= OTHER_WHEELS_CANDIDATES:
+                break
+        groups = wheel_groups(ev.models[fit_runs[0]].scenario.vehicle)
+        if len(groups) >= 2:
+            pitch = (groups[0][0] - groups[-1][0]) / (len(groups) - 1)
+            unit = groups[0][0] - groups[-1][-1] + pitch
+            if 1.0 <= unit <= 40.0:
+                located.append((float(unit), 1.0))
+        return dataclasses.replace(self, located=tuple(located))
+
+    def grid(self, model):
+        if not self.located:
+            return [{"spacing_m": s, "load_ratio": 1.0, "count": 1} for s in (2.0, 9.0, 12.0, 18.0)]
+        points = [{"spacing_m": s, "load_ratio": a, "count": 1} for s, a in self.located]
+        s, a = self.located[0]
+        if 2 * s <= 40.0:
+            points.append({"spacing_m": s, "load_ratio": a, "count": 2})
+        return points
+
+    def _apply(self, model, values):
+        base = NONE.apply(model, {})
+        dt = float(base.time_s[1] - base.time_s[0])
+        signals = dict(base.signals)
+        for s in model.ground_sensors:
+            extra = sum(delayed(base.signals[s.name], j * values["spacing_m"] / max(model.speed_m_s, 1e-9), dt)
+                        for j in range(1, int(values["count"]) + 1))
+            signals[s.name] = base.signals[s.name] + values["load_ratio"] * extra
+        return dataclasses.replace(base, signals=signals)
+
+    def derived(self, values, model=None):
+        """The further groups' positions behind the modelled vehicle (m) and their delays at this run's speed (s)."""
+        out = {f"group_{j}_behind_m": j * values["spacing_m"] for j in range(1, int(values["count"]) + 1)}
+        if model is not None:
+            out["delay_s"] = values["spacing_m"] / max(model.speed_m_s, 1e-9)
+        return out
