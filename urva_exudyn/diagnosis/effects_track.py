@@ -14,12 +14,14 @@ from dataclasses import dataclass, field
 from .locate import located_x_m, run_residual
 from .model import Effect, Parameter, record_key
 
-__all__ = ["VOID_MAX_SLEEPERS", "VOID_OFFSET_RANGE", "VoidedSleeper", "TrackStiffness", "voided_track"]
+__all__ = ["VOID_MAX_SLEEPERS", "VOID_OFFSET_RANGE", "VOID_MIN_PEAK", "HANGING_MIN_GAP_M", "VoidedSleeper", "TrackStiffness", "voided_track"]
 
 #: the longest void, sleepers
 VOID_MAX_SLEEPERS = 4
 #: the void's first sleeper, counted from the sleeper at or just before the step: (lowest, highest)
 VOID_OFFSET_RANGE = (-6, 6)
+#: a void counts as hanging (for the report) with a gap of at least this, m
+HANGING_MIN_GAP_M = 5e-5
 #: a located void counts when the residual at the nearest ground sensor reaches this many noise levels
 VOID_MIN_PEAK = 5.0
 
@@ -162,8 +164,9 @@ class VoidedSleeper(Effect):
         return model.from_passby(model.passby(self.record_key(values), **self.passby_inputs(model, values)))
 
     def derived(self, values, model=None):
-        """The void's first and last sleeper positions (m along the track) and whether it hangs (1) or not (0)."""
-        out = {"hanging": 1.0 if values.get("ballast_gap_m", 0.0) > 0 else 0.0}
+        """The void's first and last sleeper positions (m along the track) and whether it hangs (1: a gap of
+        at least :data:`HANGING_MIN_GAP_M`) or not (0)."""
+        out = {"hanging": 1.0 if values.get("ballast_gap_m", 0.0) >= HANGING_MIN_GAP_M else 0.0}
         if model is None:
             return out
         sc = model.scenario
