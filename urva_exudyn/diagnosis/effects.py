@@ -17,9 +17,8 @@ The catalogue (signature = where it shows: sensor, band, window):
     wheel revolution, every 2 pi R (2.14 m), all through the record.
     Parameters ``depth_m`` (0.05-1 mm, log; the flat's length
     ``2 sqrt(2 R d - d^2)`` is reported), shared by all runs, and
-    ``impact_offset_m`` (-0.05 to 0.03 m): where the flat's centre meets the
-    rail relative to the located residual peak (the acceleration peaks when
-    the wheel strikes the far end of the flat).  The phase (where the first
+    ``impact_offset_m`` (-0.06 to 0.06 m): where the flat's centre meets the
+    rail relative to the located residual peak.  The phase (where the first
     impact falls) differs from run to run: each run's impacts are located in
     its own residual, folded over 2 pi R (vehicle channels, or the nearest
     ground channel without them).  Signature: impacts every 2 pi R in the

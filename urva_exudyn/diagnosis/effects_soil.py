@@ -20,6 +20,7 @@ from ..soil.params import DEFAULT_Q_REFERENCE_HZ
 from .model import DIFF_STEP, NONE, Effect, Parameter, SimRecord
 
 __all__ = ["COUPLING_MESH", "LAYER_GRID", "LAYER_REFINE_EVALUATIONS", "SOIL_DAMPING_REFERENCE_HZ",
+           "DAMPING_REFINE_EVALUATIONS", "searched_start",
            "SleeperCoupling", "SoilLayer", "SoilDamping"]
 
 #: subdisks (n_x, n_y) per sleeper of the coarse coupled solve (see sleeper_coupling)
@@ -27,6 +28,8 @@ COUPLING_MESH = (1, 9)
 #: f0 of the soil_damping effect's Q(f) = Q0 (f / f0)^n, Hz: inside the band that carries the ground's
 #: energy, so that Q0 and n are nearly independent in the fit
 SOIL_DAMPING_REFERENCE_HZ = DEFAULT_Q_REFERENCE_HZ
+#: evaluations of soil_damping's own refinement from the best grid point
+DAMPING_REFINE_EVALUATIONS = 20
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,58 @@ def _base_mesh(model):
     return mesh.n_x, mesh.n_y
 
 
+def searched_start(ev, effect, fit_runs, points, evaluations: int) -> dict:
+    """The best of ``points`` on the fitted runs, refined by bounded least squares for ``evaluations`` more.
+
+    For soil effects, whose evaluations are cheap (the base pass-by is reused): their own start before
+    the catalogue's common fit.
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    effect : Effect
+        The effect (every parameter continuous).
+    fit_runs : sequence of int
+        The fitted runs.
+    points : list of dict
+        Starting points.
+    evaluations : int
+        Model evaluations of the refinement.
+
+    Returns
+    -------
+    dict
+        The parameter values with the smallest gap seen.
+    """
+    from scipy.optimize import least_squares
+
+    from .gap import residual_vector, scalar_gap
+
+    scored = sorted(((scalar_gap(ev.gaps(effect, p, fit_runs)), k, p) for k, p in enumerate(points)),
+                    key=lambda x: x[:2])
+    best = [scored[0][0], dict(scored[0][2])]
+    left = [evaluations]
+
+    def fun(u):
+        if left[0] <= 0:
+            raise StopIteration
+        left[0] -= 1
+        v = {p.name: p.from_unit(x) for p, x in zip(effect.parameters, u)}
+        gaps = ev.gaps(effect, v, fit_runs)
+        if scalar_gap(gaps) < best[0]:
+            best[:] = [scalar_gap(gaps), v]
+        return residual_vector(gaps)
+
+    u0 = [min(0.999, max(0.001, p.to_unit(best[1][p.name]))) for p in effect.parameters]
+    try:
+        least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=DIFF_STEP, method="trf", x_scale=1.0,
+                      xtol=1e-3, ftol=1e-3, gtol=1e-6)
+    except StopIteration:
+        pass
+    return dict(best[1])
+
+
 #: the (thickness_m, layer_c_s_m_s) grid of soil_layer's own search, at the base soil's Q: the gap is
 #: sharp in the layer's shear speed (15 m/s off: +3 to +6 dB in the blind trial's cases), hence 10 m/s steps
 LAYER_GRID = tuple((h, c) for h in (0.5, 0.9, 1.6, 2.8, 5.0) for c in np.arange(65.0, 156.0, 10.0))
@@ -136,36 +191,11 @@ class SoilLayer(Effect):
         refinement of the three parameters from its best point (:data:`LAYER_REFINE_EVALUATIONS`
         evaluations): the gap's minimum is too narrow for a 16-point grid and the catalogue's
         common budget alone."""
-        from .gap import residual_vector, scalar_gap
-        from scipy.optimize import least_squares
-
         model = ev.models[fit_runs[0]]
         if not model.ground_sensors:
             return self
-        scored = sorted(((scalar_gap(ev.gaps(self, p, fit_runs)), k, p)
-                         for k, p in enumerate(self.coarse_grid(model))), key=lambda x: x[:2])
-        best = (scored[0][0], scored[0][2])
-        for _, _, point in scored[:1]:
-            left = [LAYER_REFINE_EVALUATIONS]
-
-            def fun(u):
-                if left[0] <= 0:
-                    raise StopIteration
-                left[0] -= 1
-                v = {p.name: p.from_unit(x) for p, x in zip(self.parameters, u)}
-                nonlocal best
-                gaps = ev.gaps(self, v, fit_runs)
-                if scalar_gap(gaps) < best[0]:
-                    best = (scalar_gap(gaps), v)
-                return residual_vector(gaps)
-
-            u0 = [min(0.999, max(0.001, p.to_unit(point[p.name]))) for p in self.parameters]
-            try:
-                least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=DIFF_STEP, method="trf", x_scale=1.0,
-                              xtol=1e-3, ftol=1e-3, gtol=1e-6)
-            except StopIteration:
-                pass
-        return dataclasses.replace(self, start=dict(best[1]))
+        start = searched_start(ev, self, fit_runs, self.coarse_grid(model), LAYER_REFINE_EVALUATIONS)
+        return dataclasses.replace(self, start=start)
 
     def grid(self, model):
         return [dict(self.start)] if self.start is not None else self.coarse_grid(model)
@@ -217,10 +247,28 @@ class SoilDamping(Effect):
                           "distances (the slope of level against distance, band by band, gives alpha(f)) and a "
                           "dispersion curve from a surface-wave test")
 
-    def grid(self, model):
+    #: the start found by :meth:`prepared` on the fitted runs
+    start: dict | None = field(default=None, compare=False)
+
+    @staticmethod
+    def coarse_grid(model):
         """Constant Q low and high, and a frequency-independent attenuation (n = 1)."""
         return [{"quality_factor": 6.0, "q_exponent": 0.0}, {"quality_factor": 25.0, "q_exponent": 0.0},
                 {"quality_factor": 12.5, "q_exponent": 1.0}]
+
+    def prepared(self, ev, fit_runs):
+        """The start of the fit, searched on the fitted runs (:func:`searched_start`,
+        :data:`DAMPING_REFINE_EVALUATIONS` evaluations): Q0 and n trade off along a valley that the
+        catalogue's common budget does not follow to its end (measured: n 0.87 instead of 1 after 12
+        evaluations, 1.00 after 30)."""
+        model = ev.models[fit_runs[0]]
+        if not model.ground_sensors:
+            return self
+        start = searched_start(ev, self, fit_runs, self.coarse_grid(model), DAMPING_REFINE_EVALUATIONS)
+        return dataclasses.replace(self, start=start)
+
+    def grid(self, model):
+        return [dict(self.start)] if self.start is not None else self.coarse_grid(model)
 
     @staticmethod
     def damped(soil, values):

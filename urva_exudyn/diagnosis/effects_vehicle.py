@@ -28,9 +28,10 @@ ROUGHNESS_PERIOD_M = 128.0
 #: roughness fades in over (a, b) m past the leading wheel's start (the static start needs a smooth rail)
 FADE_M = (0.02, 0.12)
 
-#: grid of the flat's centre relative to the located residual peak (m): the acceleration peaks when the
-#: wheel strikes the far end of the flat, a little after its centre met the rail
-FLAT_OFFSETS_M = (-0.03, -0.015, 0.0)
+#: grid of the flat's centre relative to the located residual peak (m): measured on independent
+#: campaigns, the motor-wheel acceleration peaks within 1 cm of the centre, the nearest ground sensor's
+#: residual (its delay |y| / Cr taken off) about 3 cm before it
+FLAT_OFFSETS_M = (-0.02, 0.0, 0.02, 0.04)
 #: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase reaches this
 #: (a 5-sigma peak); below it the run's flat is put where it strikes outside the simulated span
 FLAT_MIN_SCORE = 25.0
@@ -66,7 +67,7 @@ class WheelFlat(Effect):
     stage: str = "source"
     needs_passby: bool = True
     parameters: tuple = (Parameter("depth_m", 5e-5, 1e-3, 3e-4, "m", log=True),
-                         Parameter("impact_offset_m", -0.05, 0.03, -0.015, "m"))
+                         Parameter("impact_offset_m", -0.06, 0.06, 0.0, "m"))
     description: str = "a flat on the motor wheel: an impact once per revolution, all through the record"
     confused_with: str = ("cannot be told apart from a rail-head defect (a joint, a squat) struck by the "
                           "leading wheel when a run holds a single impact, nor, with ground sensors only, "
@@ -127,7 +128,8 @@ class WheelFlat(Effect):
         return record_key(f"{self.name}#{self._tag()}", self.check(values))
 
     def grid(self, model):
-        return [{"depth_m": d, "impact_offset_m": dx} for dx in FLAT_OFFSETS_M for d in (2e-4, 5e-4)]
+        return ([{"depth_m": 3e-4, "impact_offset_m": dx} for dx in FLAT_OFFSETS_M]
+                + [{"depth_m": d, "impact_offset_m": 0.0} for d in (1e-4, 6e-4)])
 
     def passby_inputs(self, model, values):
         from ..wheel import FlattedWheel
