@@ -109,10 +109,10 @@ class VoidedSleeper(Effect):
                          Parameter("stiffness_ratio", 0.02, 1.0, 0.1, "-", log=True),
                          Parameter("ballast_gap_m", 0.0, 3e-3, 0.0, "m"))
     description: str = "a void under 1-4 adjacent sleepers: weak ballast support or a hanging sleeper"
-    confused_with: str = ("cannot be told apart, with ground sensors a few metres away and one sensor "
-                          "position, from a global ballast softening (track_stiffness: a void of two sleepers "
-                          "below the wheel and a softer ballast everywhere give nearly the same sleeper forces "
-                          "summed over the track), nor a short deep void from a longer shallow one; separated "
+    confused_with: str = ("cannot be told apart from a global ballast softening (track_stiffness) with "
+                          "ground sensors a few metres away opposite one point (a void of two sleepers under "
+                          "the wheel and a softer ballast everywhere give nearly the same sleeper forces summed "
+                          "over the track), nor a short deep void from a longer shallow one; separated "
                           "by a ground sensor near the void (its level falls off within a few sleepers of it), "
                           "by a sleeper accelerometer (a hanging sleeper moves several times as much as its "
                           "neighbours, and its motion is clipped when the gap closes), or by a receptance "

@@ -169,9 +169,9 @@ class RailRoughness(Effect):
                          Parameter("slope", 2.0, 4.0, 3.0, "-"))
     description: str = ("random rail-head roughness over the whole track (its realisation estimated from "
                         "the fitted runs' vehicle sensors)")
-    confused_with: str = ("cannot be told apart, with ground sensors only, from a wheel roughness or "
-                          "wheel flats (all raise the band levels alike; the realisation then falls back to "
-                          "band levels), nor, in one short run, from a local rail defect; separated by an "
+    confused_with: str = ("cannot be told apart from a wheel roughness or wheel flats with ground sensors "
+                          "only (all raise the band levels alike; the realisation then falls back to band "
+                          "levels), nor, in one short run, from a local rail defect; separated by an "
                           "axle-box accelerometer (the waveform, deconvolved into the rail's profile) and by a "
                           "direct roughness measurement of the rail head (EN 15610 trolley)")
     seed: int = ROUGHNESS_SEED     # realisation when there is no estimate (and for virtual measurements)

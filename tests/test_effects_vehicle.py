@@ -1,0 +1,108 @@
+"""Source effects at full scale: a wheel flat that strikes every 2 pi R with a phase of its own in
+every run, and the rest of the vehicle (further wheel groups 1-40 m behind); the catalogue's
+``confused_with`` texts.
+
+The campaigns (``effects_campaign``) are simulated by hand: a flatted wheel placed at a different
+angle in each run, a second copy of the bogie 2.6 m behind the first (a two-vehicle pass-by in
+Exudyn, not a superposition).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from urva_exudyn.diagnosis.effects import CATALOGUE, effect
+from urva_exudyn.diagnosis.effects_vehicle import wheel_groups
+from urva_exudyn.wheel import FlattedWheel
+
+#: first flat-centre contact (m along the track) in each run, by speed: the 8.33 m/s run strikes twice
+FIRST_IMPACT_X_M = {5.56: 7.5, 8.33: 6.95}
+FLAT_DEPTH_M = 3e-4
+
+
+def test_every_effect_says_what_it_cannot_be_told_apart_from_and_what_separates_them():
+    for e in CATALOGUE:
+        assert "cannot be told apart from" in e.confused_with and "separated by" in e.confused_with, e.name
+
+
+def test_wheel_groups_of_the_example_tram_are_its_three_bogies_9_m_apart():
+    from urva_exudyn.vehicle import load_vehicle
+    from urva_exudyn.scenario import load_scenario
+    tram = load_vehicle(load_scenario(None).vehicle.source.replace("t2000_bogie", "t2000_tram"))
+    groups = wheel_groups(tram)
+    assert len(groups) == 3
+    np.testing.assert_allclose([g[0] for g in groups], [0.57, -8.43, -17.43])
+    assert len(wheel_groups(load_scenario(None).vehicle)) == 1
+
+
+def test_delay_correlation_returns_the_amplitude_and_delay_of_a_copy_in_the_residual():
+    from urva_exudyn.diagnosis.locate import RunResidual, delay_correlation
+    rate = 2000.0
+    t = np.arange(4000) / rate
+    base = np.exp(-((t - 0.3) / 0.02) ** 2) * np.sin(2 * np.pi * 60 * t)
+    delay, amplitude = 0.8125, 0.7
+    copy = amplitude * np.interp(t - delay, t, base, left=0.0)
+    res = RunResidual(t, {"g": copy}, {"g": base}, {"g": 1.0}, ("g",), (), {"g": 2.0})
+    delays = np.arange(0.1, 1.5, 0.5 / rate)
+    c = delay_correlation(res, ("g",), delays)
+    k = int(np.argmax(c))
+    assert delays[k] == pytest.approx(delay, abs=1 / rate)
+    assert c[k] == pytest.approx(amplitude, rel=0.01)
+
+
+def _flat_campaign(folder, scenario, vehicle=True):
+    from effects_campaign import write_campaign
+    radius = scenario.vehicle.leading_contact.wheel_radius_m
+
+    def truth(s):
+        angle = FIRST_IMPACT_X_M[s.conditions.speed_m_s] / radius
+        return s, {"wheel_geometry": {s.vehicle.leading_contact.name: FlattedWheel(radius, FLAT_DEPTH_M, angle)}}
+    return write_campaign(folder, scenario, truth, vehicle=vehicle)
+
+
+@pytest.mark.parametrize("vehicle", [True, False], ids=["axle_box", "ground_only"])
+def test_wheel_flat_impacts_are_located_in_each_runs_own_residual(tmp_path, vehicle):
+    from effects_campaign import model_scenario
+    from urva_exudyn.diagnosis.fit import Evaluator, split_runs
+    from urva_exudyn.measurement import read_measurement
+    scenario = model_scenario(**{"simulation.duration_s": 0.3})
+    ev = Evaluator(read_measurement(_flat_campaign(tmp_path / "m", scenario, vehicle)), scenario, workers=1)
+    e = effect("wheel_flat").prepared(ev, split_runs(ev.runs)[0])
+    located = {ev.runs[i].conditions.speed_m_s: e.phases_x_m[ev.runs[i].name] for i in range(len(ev.runs))}
+    # within the grid of impact_offset_m around the located peak (FLAT_OFFSETS_M: -2 to +4 cm)
+    for speed, x in FIRST_IMPACT_X_M.items():
+        assert -0.02 - 0.01 <= x - located[speed] <= 0.04 + 0.01, (speed, located)
+
+
+@pytest.mark.slow
+def test_wheel_flat_depth_is_shared_and_each_runs_phase_is_its_own(tmp_path):
+    from effects_campaign import fit_on, model_scenario
+    scenario = model_scenario(**{"simulation.duration_s": 0.3})
+    period = 2 * math.pi * scenario.vehicle.leading_contact.wheel_radius_m
+    assert 6.95 + period < 6.874 + 8.33 * 0.3     # the fast run holds two impacts
+    fit, std, ev, e = fit_on(_flat_campaign(tmp_path / "m", scenario), scenario, effect("wheel_flat"))
+    assert abs(fit.parameters["depth_m"] - FLAT_DEPTH_M) <= 3 * std["depth_m"], (fit.parameters, std)
+    assert fit.parameters["depth_m"] == pytest.approx(FLAT_DEPTH_M, rel=0.1)
+    step = scenario.conditions.step_position_m
+    for run in ev.runs:
+        found = fit.derived[f"first_impact_x_m[{run.name}]"] + step
+        assert found == pytest.approx(FIRST_IMPACT_X_M[run.conditions.speed_m_s], abs=0.01)
+    assert fit.heldout_gap_after < 0.3 * fit.heldout_gap_before
+
+
+@pytest.mark.slow
+def test_other_wheels_finds_a_second_vehicle_simulated_behind_the_first(tmp_path):
+    import dataclasses
+    from effects_campaign import fit_on, model_scenario, with_second_vehicle, write_campaign
+    scenario = model_scenario(**{"simulation.duration_s": 0.6})
+    spacing = 2.6
+    folder = write_campaign(tmp_path / "m", scenario, lambda s: (
+        dataclasses.replace(s, vehicle=with_second_vehicle(s.vehicle, spacing)), {}))
+    fit, std, _, e = fit_on(folder, scenario, effect("other_wheels"))
+    assert e.located[0][0] == pytest.approx(spacing, abs=0.1)          # located before the fit
+    p = fit.parameters
+    assert (p["count"], abs(p["spacing_m"] - spacing) <= 3 * std["spacing_m"]) == (1, True), (p, std)
+    assert abs(p["load_ratio"] - 1.0) <= 3 * std["load_ratio"], (p, std)
+    assert fit.heldout_gap_after < 0.3 * fit.heldout_gap_before
