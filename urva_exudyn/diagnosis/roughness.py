@@ -72,6 +72,10 @@ from ..rail_profile import FadedProfile, SampledProfile, roughness_psd
 from .align import noise_std
 from .model import NONE
 
+__all__ = ["WAVELENGTH_M", "MAX_STRETCH_M", "MARGIN_M", "RING_OUT_S", "TRACK_FREQUENCIES", "BAY_POSITIONS",
+           "NOISE_SCALE_BOUNDS", "PROFILE_SPACING_M", "CHUNK", "roughness_transfer", "RoughnessEstimate",
+           "estimate_roughness"]
+
 #: wavelengths the roughness spans (m), as the effect's realisation
 WAVELENGTH_M = (0.02, 2.0)
 #: the longest stretch of rail estimated (m); beyond it, data are not used
@@ -96,7 +100,25 @@ def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str 
 
     ``passby`` supplies the laid track and the wheels' static loads and Hertz
     constants; the vehicle is taken under ``scenario.conditions`` (tyre
-    stiffness).  Returns complex values, shape of ``frequency_hz`` (all > 0).
+    stiffness).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's scenario (vehicle, speed, tyre stiffness).
+    passby : PassBy
+        Its base pass-by (laid track, static wheel loads, Hertz constants).
+    frequency_hz : array_like
+        Frequencies, Hz (all > 0).
+    body : str
+        The vehicle body whose motion is returned.
+    quantity : str
+        "displacement", "velocity" or "acceleration".
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex transfer, (m, m/s or m/s^2) per m of roughness, of the shape of ``frequency_hz``.
     """
     from ..track_receptance import receptance_matrix
     from ..vehicle import dof_receptance, vehicle_matrices, with_conditions
@@ -141,6 +163,23 @@ class RoughnessEstimate:
     ``gram`` = G^T G, ``rhs`` = G^T d, ``energy`` = d^T d over all
     fitted channels (whitened by each channel's noise level), ``samples`` the
     number of data; ``fade`` the fade-in of the effect's profile.
+
+    Attributes
+    ----------
+    x_origin_m, length_m : float
+        Start and length of the estimated stretch of rail, m.
+    wavenumbers : numpy.ndarray
+        Wavenumbers n_k of the Fourier series, cycles/m.
+    gram, rhs : numpy.ndarray
+        G^T G and G^T d (whitened).
+    energy : float
+        d^T d (whitened).
+    samples : int
+        Number of data.
+    fade : (float, float)
+        The profile's fade-in, m along the track.
+    channels : tuple of str
+        The channels used ("run/channel").
     """
 
     x_origin_m: float
@@ -159,27 +198,96 @@ class RoughnessEstimate:
         return hashlib.sha1(np.ascontiguousarray(self.rhs).tobytes()).hexdigest()[:12]
 
     def prior_variance(self, psd_level_m3: float, slope: float) -> np.ndarray:
+        """Prior variance S(n_k) / L of each coefficient (cosines, then sines), m^2.
+
+        Parameters
+        ----------
+        psd_level_m3 : float
+            S0, m^3.
+        slope : float
+            The PSD's slope (dimensionless).
+
+        Returns
+        -------
+        numpy.ndarray
+            Variances, m^2.
+        """
         return np.tile(roughness_psd(self.wavenumbers, psd_level_m3, slope) / self.length_m, 2)
 
     def coefficients(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> np.ndarray:
-        """Posterior mean of the Fourier coefficients (cosines, then sines)."""
+        """Posterior mean of the Fourier coefficients (cosines, then sines), m.
+
+        Parameters
+        ----------
+        psd_level_m3 : float
+            S0, m^3.
+        slope : float
+            The PSD's slope.
+        noise_scale : float
+            Common scale s of the channels' noise levels.
+
+        Returns
+        -------
+        numpy.ndarray
+            The coefficients, m.
+        """
         s2 = noise_scale ** 2
         a = self.gram / s2 + np.diag(1.0 / self.prior_variance(psd_level_m3, slope))
         return np.linalg.solve(a, self.rhs / s2)
 
     def heights(self, x_m, coefficients: np.ndarray) -> np.ndarray:
+        """The Fourier series at ``x_m``.
+
+        Parameters
+        ----------
+        x_m : array_like
+            Positions along the track, m.
+        coefficients : numpy.ndarray
+            Cosine then sine coefficients, m.
+
+        Returns
+        -------
+        numpy.ndarray
+            Heights, m.
+        """
         phase = 2 * np.pi * (np.asarray(x_m, dtype=float)[:, None] - self.x_origin_m) * self.wavenumbers[None]
         k = self.wavenumbers.size
         return np.cos(phase) @ coefficients[:k] + np.sin(phase) @ coefficients[k:]
 
     def profile(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> FadedProfile:
-        """The estimated roughness as a rail profile (faded in like the effect's)."""
+        """The estimated roughness as a rail profile (faded in like the effect's).
+
+        Parameters
+        ----------
+        psd_level_m3, slope, noise_scale : float
+            As for :meth:`coefficients`.
+
+        Returns
+        -------
+        FadedProfile
+            The profile, sampled every :data:`PROFILE_SPACING_M`.
+        """
         x = self.x_origin_m + np.arange(0.0, self.length_m + PROFILE_SPACING_M / 2, PROFILE_SPACING_M)
         r = self.heights(x, self.coefficients(psd_level_m3, slope, noise_scale))
         return FadedProfile(SampledProfile(x, r, source="estimated roughness"), *self.fade)
 
     def neg_log_likelihood(self, log_psd: float, slope: float, log_scale: float) -> float:
-        """-log p(d | S0, slope, s) up to a constant (Woodbury forms, module docstring)."""
+        """-log p(d | S0, slope, s) up to a constant (Woodbury forms, module docstring).
+
+        Parameters
+        ----------
+        log_psd : float
+            log S0 (S0 in m^3).
+        slope : float
+            The PSD's slope.
+        log_scale : float
+            log s.
+
+        Returns
+        -------
+        float
+            The negative log-likelihood (inf where the posterior precision is not positive definite).
+        """
         s2 = math.exp(2 * log_scale)
         p = self.prior_variance(math.exp(log_psd), slope)
         a = self.gram / s2 + np.diag(1.0 / p)
@@ -195,7 +303,16 @@ class RoughnessEstimate:
     def hyperparameters(self, bounds: dict) -> dict:
         """Maximum-likelihood S0, slope and noise scale with standard deviations (module docstring).
 
-        ``bounds``: (lower, upper) of ``psd_level_m3`` and ``slope`` (the effect's parameter bounds).
+        Parameters
+        ----------
+        bounds : dict
+            (lower, upper) of ``psd_level_m3`` (m^3) and ``slope`` (the effect's parameter bounds).
+
+        Returns
+        -------
+        dict
+            ``psd_level_m3``, ``slope``, ``noise_scale`` and the standard deviations
+            ``psd_level_m3_std``, ``slope_std`` (inf at a bound).
         """
         lo_p, hi_p = (math.log(b) for b in bounds["psd_level_m3"])
         box = [(lo_p, hi_p), tuple(bounds["slope"]), tuple(math.log(b) for b in NOISE_SCALE_BOUNDS)]
@@ -211,6 +328,18 @@ class RoughnessEstimate:
                 "psd_level_m3_std": float(math.exp(u[0]) * std[0]), "slope_std": float(std[1])}
 
     def rms_m(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> float:
+        """RMS height of the posterior mean, m.
+
+        Parameters
+        ----------
+        psd_level_m3, slope, noise_scale : float
+            As for :meth:`coefficients`.
+
+        Returns
+        -------
+        float
+            The RMS, m.
+        """
         c = self.coefficients(psd_level_m3, slope, noise_scale)
         return float(math.sqrt(0.5 * float(c @ c)))
 
@@ -239,8 +368,22 @@ def _hessian_std(fun, u, box, h: float = 1e-2) -> np.ndarray:
 
 
 def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> RoughnessEstimate | None:
-    """The roughness posterior from the vehicle sensors of ``fit_runs`` (module docstring); None when
-    those runs have no vehicle sensor.  ``fade_m``: the effect's fade-in past the leading wheel's start."""
+    """The roughness posterior from the vehicle sensors of ``fit_runs`` (module docstring).
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    fit_runs : sequence of int
+        The fitted runs (only their data enter).
+    fade_m : (float, float)
+        The effect's fade-in past the leading wheel's start, m.
+
+    Returns
+    -------
+    RoughnessEstimate or None
+        The posterior; None when those runs have no vehicle sensor.
+    """
     models = [ev.models[i] for i in fit_runs]
     if not any(m.body_sensors for m in models):
         return None
