@@ -70,3 +70,16 @@ def test_voided_sleeper_finds_a_void_of_two_sleepers_set_by_hand(tmp_path, mode)
     for name in ("ballast_gap_m", "stiffness_ratio") if mode == "hanging" else ("stiffness_ratio",):
         assert abs(p[name] - truth[name]) <= 3 * std[name], (p, std)
     assert fit.heldout_gap_after < fit.heldout_gap_before
+
+
+def test_a_hanging_sleeper_is_read_from_a_track_file(tmp_path):
+    from urva_exudyn.builtin import builtin_path
+    from urva_exudyn.track import load_track
+    text = builtin_path("haeren_track.toml").read_text()
+    path = tmp_path / "t.toml"
+    path.write_text(text + "\n[[supports.override]]\nindex = 3\nballast_gap_m = 0.002\n")
+    track = load_track(path)
+    assert [s.ballast_gap_m for s in track.supports[2:5]] == [0.0, 0.002, 0.0]
+    path.write_text(text + "\n[[supports.override]]\nindex = 3\nballast_gap_m = -0.002\n")
+    with pytest.raises(InputError, match="ballast_gap_m"):
+        load_track(path)
