@@ -95,8 +95,8 @@ def periodic_support(track: Track) -> tuple[Support, float]:
     Raises
     ------
     InputError
-        Sleepers not at one regular spacing, or a sleeper that differs from
-        the others (an override, a missing sleeper).
+        Sleepers not at one regular spacing, a sleeper that differs from
+        the others (an override, a missing sleeper), or hanging sleepers.
     """
     positions = track.positions_m
     spacing = track.nominal_spacing_m
@@ -110,12 +110,16 @@ def periodic_support(track: Track) -> tuple[Support, float]:
             raise InputError(f"the periodic method needs identical supports; sleeper {index} differs "
                              "(a supports.override): use --method exudyn", source=track.source,
                              field=f"supports.override (sleeper {index})")
+    if template.ballast_gap_m > 0:
+        raise InputError("the periodic method is linear and cannot take hanging sleepers (ballast_gap_m > 0): "
+                         "use --method exudyn", source=track.source, field="supports.ballast_gap_m",
+                         value=template.ballast_gap_m)
     return template, spacing
 
 
 def _properties(support: Support) -> tuple:
     return (support.k_pad_n_per_m, support.c_pad_n_s_per_m, support.pad_loss_factor, support.k_ballast_n_per_m,
-            support.c_ballast_n_s_per_m, support.ballast_loss_factor, support.sleeper_mass_kg)
+            support.c_ballast_n_s_per_m, support.ballast_loss_factor, support.sleeper_mass_kg, support.ballast_gap_m)
 
 
 def _source_offset(position, spacing: float) -> tuple[float, str]:
