@@ -106,3 +106,13 @@ def test_other_wheels_finds_a_second_vehicle_simulated_behind_the_first(tmp_path
     assert (p["count"], abs(p["spacing_m"] - spacing) <= 3 * std["spacing_m"]) == (1, True), (p, std)
     assert abs(p["load_ratio"] - 1.0) <= 3 * std["load_ratio"], (p, std)
     assert fit.heldout_gap_after < 0.3 * fit.heldout_gap_before
+
+
+def test_a_delay_longer_than_the_record_leaves_nothing_and_a_fraction_of_a_sample_is_exact():
+    from urva_exudyn.diagnosis.effects_vehicle import delayed
+    dt = 1e-3
+    t = np.arange(1000) * dt
+    x = np.exp(-((t - 0.3) / 0.01) ** 2)
+    assert np.all(delayed(x, 1.7, dt) == 0.0)                     # an FFT shift would wrap it around
+    y = delayed(x, 0.2345, dt)
+    np.testing.assert_allclose(y, np.exp(-((t - 0.5345) / 0.01) ** 2), atol=1e-6)

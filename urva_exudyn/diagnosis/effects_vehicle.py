@@ -252,9 +252,23 @@ def delayed(x: np.ndarray, delay_s: float, dt: float) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        The delayed signals.
+        The delayed signals: the whole-sample part of the delay by slicing (nothing wraps around,
+        however long the delay), the fraction of a sample by a band-limited phase shift.
     """
-    return fractional_shift(x, -delay_s / dt, axis=-1)
+    x = np.asarray(x, dtype=float)
+    samples = delay_s / dt
+    whole = int(math.floor(samples))
+    out = np.zeros_like(x)
+    n = x.shape[-1]
+    if whole >= n:
+        return out
+    fraction = samples - whole
+    y = fractional_shift(x, -fraction, axis=-1) if fraction > 1e-12 else x
+    if whole >= 0:
+        out[..., whole:] = y[..., :n - whole]
+    else:
+        out[..., :n + whole] = y[..., -whole:]
+    return out
 
 
 def wheel_groups(vehicle) -> list[tuple[float, ...]]:
