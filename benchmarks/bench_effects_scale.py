@@ -6,7 +6,7 @@ diagnosis's time step, resampled to 2 kHz, with 1 % sensor noise.  The effect is
 the residual) and fitted as the diagnosis fits it; the table gives the fitted parameters with their
 standard deviations and the held-out gap.  Prints a markdown table (the README's).
 
-    python benchmarks/bench_effects_scale.py
+    python benchmarks/bench_effects_scale.py [PART_OF_A_CASE_LABEL]
 """
 from __future__ import annotations
 
@@ -43,6 +43,10 @@ def cases():
     yield "flat 0.30 mm, ground sensors only", flat_sc, flat, "wheel_flat", {"vehicle": False}
     yield ("second bogie 2.6 m behind (two-vehicle pass-by)", model_scenario(**{"simulation.duration_s": 0.6}),
            lambda s: (dataclasses.replace(s, vehicle=with_second_vehicle(s.vehicle, 2.6)), {}), "other_wheels", {})
+    yield ("tram bogie 9 m behind (two-vehicle pass-by, 1.5 s records, 8.33 and 11.1 m/s)",
+           model_scenario(**{"simulation.duration_s": 1.5}),
+           lambda s: (dataclasses.replace(s, vehicle=with_second_vehicle(s.vehicle, 9.0)), {}), "other_wheels",
+           {"runs": ((8.33, 1.45e8), (11.1, 1.3e7))})
     sc = model_scenario()
     x, L = sc.conditions.step_position_m, sc.track.nominal_spacing_m
     yield "2 sleepers hanging, gap 1 mm", sc, lambda s: (_hand_void(s, [x, x + L], 1e-3, 1.0), {}), "voided_sleeper", {}
@@ -67,9 +71,11 @@ def _fmt(fit, std):
     return "; ".join(parts)
 
 
-def main():
+def main(only: str = ""):
     rows = []
     for label, scenario, truth, name, options in cases():
+        if only not in label:
+            continue
         with tempfile.TemporaryDirectory() as tmp:
             started = time.perf_counter()
             folder = write_campaign(Path(tmp) / "m", scenario, truth, **options)
@@ -83,4 +89,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1] if len(sys.argv) > 1 else "")

@@ -83,3 +83,17 @@ def test_a_hanging_sleeper_is_read_from_a_track_file(tmp_path):
     path.write_text(text + "\n[[supports.override]]\nindex = 3\nballast_gap_m = -0.002\n")
     with pytest.raises(InputError, match="ballast_gap_m"):
         load_track(path)
+
+
+def test_the_periodic_receptance_refuses_hanging_sleepers():
+    from urva_exudyn.receptance_periodic import periodic_support
+    from urva_exudyn.scenario import load_scenario
+    track = load_scenario(None).track
+    one = dataclasses.replace(track, supports=tuple(dataclasses.replace(s, ballast_gap_m=1e-3) if i == 5 else s
+                                                    for i, s in enumerate(track.supports)))
+    every = dataclasses.replace(track, supports=tuple(dataclasses.replace(s, ballast_gap_m=1e-3)
+                                                      for s in track.supports),
+                                default_support=dataclasses.replace(track.default_support, ballast_gap_m=1e-3))
+    for t in (one, every):
+        with pytest.raises(InputError):
+            periodic_support(t)
