@@ -16,7 +16,6 @@ from urva_exudyn.errors import InputError
 from urva_exudyn.soil import haeren_soil
 from urva_exudyn.soil.greens import PAPER_CONSTANTS, attenuation_per_m, disk_propagation, material_damping
 from urva_exudyn.soil.model import ground_model
-from urva_exudyn.soil.params import Soil
 from urva_exudyn.soil.reading import load_soil
 
 F_HZ = np.array([0.0, 5.0, 31.5, 80.0, 250.0])
