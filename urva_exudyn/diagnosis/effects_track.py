@@ -93,11 +93,11 @@ class VoidedSleeper(Effect):
     :func:`urva_exudyn.track.hanging_ballast_force`).  The two modes: softened
     (gap 0, ratio < 1) and hanging (gap > 0, ratio about 1).
 
-    The grid is centred on the step's sleeper and on where the residual points
-    (:meth:`prepared`: the leading wheel's position at the largest residual,
-    relative to noise, of the ground sensor nearest the track in the fitted
-    runs, the ground waves' delay taken off), every length 1-4 softened, and
-    one and two sleepers hanging.
+    The grid is centred where the residual points (:meth:`prepared`: the
+    leading wheel's position at the largest residual, relative to noise, of
+    the ground sensor nearest the track in the fitted runs, the ground waves'
+    delay taken off; the step's sleeper when it points nowhere): every length
+    1-4 softened and two sleepers hanging, plus two softened at the step.
     """
 
     name: str = "voided_sleeper"
@@ -141,15 +141,20 @@ class VoidedSleeper(Effect):
         return dataclasses.replace(self, located_offset=offset)
 
     def grid(self, model):
-        centres = [0] + ([self.located_offset] if self.located_offset not in (None, 0) else [])
-        points = []
-        for c in centres:
-            for n in range(1, VOID_MAX_SLEEPERS + 1):
-                first = min(VOID_OFFSET_RANGE[1], max(VOID_OFFSET_RANGE[0], c - (n - 1) // 2))
-                points.append({"sleeper_offset": first, "count": n, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0})
-            for n in (1, 2):
-                first = min(VOID_OFFSET_RANGE[1], max(VOID_OFFSET_RANGE[0], c - (n - 1) // 2))
-                points.append({"sleeper_offset": first, "count": n, "stiffness_ratio": 1.0, "ballast_gap_m": 1e-3})
+        """Voids of 1-4 sleepers softened (ratio 0.1) and 2 hanging (gap 1 mm) centred where the residual
+        points (the step's sleeper when it points nowhere), and 2 softened at the step's if that differs:
+        at most 6 pass-bys per fitted run (a pass-by of a whole record costs seconds)."""
+        lo, hi = VOID_OFFSET_RANGE
+
+        def first(centre, n):
+            return min(hi, max(lo, centre - (n - 1) // 2))
+
+        c = self.located_offset if self.located_offset is not None else 0
+        points = [{"sleeper_offset": first(c, n), "count": n, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0}
+                  for n in range(1, VOID_MAX_SLEEPERS + 1)]
+        points.append({"sleeper_offset": first(c, 2), "count": 2, "stiffness_ratio": 1.0, "ballast_gap_m": 1e-3})
+        if c != 0:
+            points.append({"sleeper_offset": first(0, 2), "count": 2, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0})
         return points
 
     def record_key(self, values):
