@@ -116,3 +116,43 @@ def test_a_delay_longer_than_the_record_leaves_nothing_and_a_fraction_of_a_sampl
     assert np.all(delayed(x, 1.7, dt) == 0.0)                     # an FFT shift would wrap it around
     y = delayed(x, 0.2345, dt)
     np.testing.assert_allclose(y, np.exp(-((t - 0.5345) / 0.01) ** 2), atol=1e-6)
+
+
+def test_a_virtual_flat_strikes_where_its_truth_says_in_every_run(short_scenario):
+    """``virtual_effect`` turns a truth's impact_x_m into the flat's phase: the same pass-by as a
+    hand-placed FlattedWheel."""
+    from urva_exudyn.diagnosis.effects import virtual_effect
+    from urva_exudyn.diagnosis.model import RunModel
+    from urva_exudyn.measurement import Run
+    from urva_exudyn.passby import simulate
+    from effects_campaign import sensors_for
+    sc = short_scenario(simulation__duration_s=0.12, simulation__time_step_s=1e-4)
+    sensors = sensors_for(sc)
+    run = Run("virtual", None, sc.conditions, sensors, np.arange(4) / 2000.0, {s.name: np.zeros(4) for s in sensors})
+    e, values = virtual_effect("wheel_flat", {"depth_m": 3e-4, "impact_x_m": 0.1})
+    assert values == {"depth_m": 3e-4}
+    rec = e.apply(RunModel(run, sc), values)
+    radius = sc.vehicle.leading_contact.wheel_radius_m
+    wheel = FlattedWheel(radius, 3e-4, (sc.conditions.step_position_m + 0.1) / radius)
+    direct = simulate(sc, wheel_geometry={sc.vehicle.leading_contact.name: wheel})
+    np.testing.assert_array_equal(rec.signals["motor_wheel_acc_z"], direct.bodies[sc.vehicle.motor_body.name].acceleration_m_s2)
+
+
+def test_with_a_whole_tram_as_the_vehicle_a_second_unit_starts_the_fit():
+    """The base model of a whole tram holds its bogies; other_wheels then tries the next unit:
+    the tram's length (first to last wheel, 19.7 m) plus one bogie pitch (9 m)."""
+    from types import SimpleNamespace as NS
+    from urva_exudyn.diagnosis.effects import OtherWheels
+    from urva_exudyn.scenario import load_scenario
+    from urva_exudyn.vehicle import load_vehicle
+    tram = load_vehicle(load_scenario(None).vehicle.source.replace("t2000_bogie", "t2000_tram"))
+    rate = 2000.0
+    t = np.arange(4000) / rate
+    base = np.exp(-((t - 0.3) / 0.02) ** 2) * np.sin(2 * np.pi * 60 * t)
+    noise = np.random.default_rng(0).normal(0.0, 1e-3, t.size)
+    aligned = NS(meas={"g": base + noise}, sim={"g": base}, time_s=t)
+    sensor = NS(name="g", y_m=2.0, on_ground=True)
+    model = NS(scenario=NS(vehicle=tram), speed_m_s=8.0, ground_sensors=(sensor,), body_sensors=())
+    ev = NS(models=[model], aligned=lambda effect, values, i: (aligned, ()))
+    located = OtherWheels().prepared(ev, [0]).located
+    assert located[-1] == pytest.approx((0.57 + 19.13 + 9.0, 1.0))

@@ -85,7 +85,7 @@ from .effects_track import TrackStiffness, VoidedSleeper
 from .effects_vehicle import FADE_M, ROUGHNESS_SEED, OtherWheels, RailRoughness, WheelFlat, delayed
 from .model import NONE, Effect
 
-__all__ = ["CATALOGUE", "EFFECTS", "effect", "WheelFlat", "RailRoughness", "VoidedSleeper", "TrackStiffness",
+__all__ = ["CATALOGUE", "EFFECTS", "effect", "virtual_effect", "WheelFlat", "RailRoughness", "VoidedSleeper", "TrackStiffness",
            "OtherWheels", "SleeperCoupling", "SoilLayer", "SoilDamping", "ROUGHNESS_SEED", "FADE_M",
            "COUPLING_MESH"]
 
@@ -97,6 +97,39 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (*CATALOGUE, NONE)}
 
 #: ``x(t - delay)`` on the same grid (:func:`~urva_exudyn.diagnosis.effects_vehicle.delayed`)
 _delayed = delayed
+
+
+def virtual_effect(name: str, values: dict) -> tuple[Effect, dict]:
+    """The effect instance and parameter values that make a virtual measurement with a known truth.
+
+    A truth may hold values that are not fitted parameters: a wheel flat's
+    ``impact_x_m`` (where the flat's centre first meets the rail, m from the
+    step; one value, or run name -> value: each run's phase is its own) becomes
+    the instance's phase (:class:`WheelFlat` ``impact_x_m``); every other value
+    is a parameter.
+
+    Parameters
+    ----------
+    name : str
+        The effect's name.
+    values : dict
+        The truth's values.
+
+    Returns
+    -------
+    (Effect, dict)
+        The effect and the parameter values to apply it with.
+
+    Raises
+    ------
+    InputError
+        An unknown effect name.
+    """
+    base = effect(name)
+    values = dict(values)
+    if isinstance(base, WheelFlat) and "impact_x_m" in values:
+        return WheelFlat(impact_x_m=values.pop("impact_x_m")), values
+    return base, values
 
 
 def effect(name: str) -> Effect:
