@@ -88,10 +88,8 @@ def test_exact_and_layered_greens_functions_refuse_a_law_other_than_constant_q()
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("law, truth", [
-    ({"damping_law": "constant_alpha", "attenuation_per_m": 0.04}, {"q_exponent": 1.0}),
-    ({"damping_law": "power_q", "loss_factor": 1 / 8.0, "q_exponent": 0.5, "q_reference_hz": 50.0},
-     {"quality_factor": 8.0, "q_exponent": 0.5})])
+@pytest.mark.parametrize("law, truth", [      # the power law: benchmarks/bench_effects_scale.py
+    ({"damping_law": "constant_alpha", "attenuation_per_m": 0.04}, {"q_exponent": 1.0})])
 def test_soil_damping_recovers_a_law_set_by_hand(tmp_path, law, truth):
     from effects_campaign import fit_on, model_scenario, write_campaign
     from urva_exudyn.diagnosis.effects import effect
