@@ -156,3 +156,21 @@ def test_with_a_whole_tram_as_the_vehicle_a_second_unit_starts_the_fit():
     ev = NS(models=[model], aligned=lambda effect, values, i: (aligned, ()))
     located = OtherWheels().prepared(ev, [0]).located
     assert located[-1] == pytest.approx((0.57 + 19.13 + 9.0, 1.0))
+
+
+def test_folded_residual_finds_an_impact_that_recurs_every_period_and_not_one_in_noise():
+    from types import SimpleNamespace as NS
+    from urva_exudyn.diagnosis.effects_vehicle import FLAT_MIN_SCORE
+    from urva_exudyn.diagnosis.locate import RunResidual, folded_peak_x_m
+    rate, speed, period = 4096.0, 8.0, 2.136
+    t = np.arange(int(0.9 * rate)) / rate
+    model = NS(lead_path_m=(5.0, 5.0 + speed * t[-1]), speed_m_s=speed)
+    x = 5.0 + speed * t
+    rng = np.random.default_rng(3)
+    noise = rng.normal(0.0, 1.0, t.size)
+    impacts = sum(30.0 * np.exp(-((x - x0) / 0.004) ** 2) for x0 in (5.7, 5.7 + period))
+    res = RunResidual(t, {"a": noise + impacts}, {"a": 0 * t}, {"a": 1.0}, (), ("a",), {})
+    found, score = folded_peak_x_m(model, res, ("a",), period)
+    assert found == pytest.approx(5.7, abs=0.005) and score > FLAT_MIN_SCORE
+    quiet = RunResidual(t, {"a": noise}, {"a": 0 * t}, {"a": 1.0}, (), ("a",), {})
+    assert folded_peak_x_m(model, quiet, ("a",), period)[1] < FLAT_MIN_SCORE

@@ -32,8 +32,9 @@ FADE_M = (0.02, 0.12)
 #: campaigns, the motor-wheel acceleration peaks within 1 cm of the centre, the nearest ground sensor's
 #: residual (its delay |y| / Cr taken off) about 3 cm before it
 FLAT_OFFSETS_M = (-0.02, 0.0, 0.02, 0.04)
-#: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase reaches this
-#: (a 5-sigma peak); below it the run's flat is put where it strikes outside the simulated span
+#: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase, averaged over
+#: the passes over it, reaches this (a 5-sigma peak per pass; white noise alone gives some 10-20 at the
+#: best of a few hundred phases); below it the run's flat is put where it strikes outside the simulated span
 FLAT_MIN_SCORE = 25.0
 #: contact wheels closer than this along the vehicle belong to one wheel group (a bogie), m
 GROUP_GAP_M = 4.0

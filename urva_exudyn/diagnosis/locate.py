@@ -187,10 +187,12 @@ def folded_peak_x_m(model, res: RunResidual, channels, period_m: float, *, bin_m
     -------
     (float, float)
         x of a peak (m, the first one in the record: the phase plus a whole number of periods) and its
-        score, the summed (residual / noise)^2 of the best phase.
+        score: the (residual / noise)^2 of the best phase (the phase whose passes sum highest), averaged
+        over the passes (channels x turns) that cover it.
     """
     n_bins = max(1, int(round(period_m / bin_m)))
     score = np.zeros(n_bins)
+    passes = np.zeros(n_bins)
     first_x = np.full(n_bins, np.inf)
     for name in channels:
         delay = res.distance_m.get(name, 0.0) / wave_speed_m_s if wave_speed_m_s else 0.0
@@ -200,11 +202,14 @@ def folded_peak_x_m(model, res: RunResidual, channels, period_m: float, *, bin_m
         turn -= turn.min()
         b = np.minimum((np.mod(x, period_m) / period_m * n_bins).astype(int), n_bins - 1)
         peak = np.zeros((int(turn.max()) + 1, n_bins))
+        covered = np.zeros(peak.shape, dtype=bool)
         np.maximum.at(peak, (turn, b), z)
+        covered[turn, b] = True
         score += peak.sum(axis=0)
+        passes += covered.sum(axis=0)
         np.minimum.at(first_x, b, x)
     j = int(np.argmax(score))
-    return float(first_x[j]), float(score[j])
+    return float(first_x[j]), float(score[j] / max(passes[j], 1))
 
 
 def delay_correlation(res: RunResidual, channels, delays_s) -> np.ndarray:
