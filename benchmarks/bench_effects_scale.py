@@ -7,6 +7,7 @@ the residual) and fitted as the diagnosis fits it; the table gives the fitted pa
 standard deviations and the held-out gap.  Prints a markdown table (the README's).
 
     python benchmarks/bench_effects_scale.py [PART_OF_A_CASE_LABEL]
+    python benchmarks/bench_effects_scale.py cost      # a hanging sleeper's cost in the pass-by
 """
 from __future__ import annotations
 
@@ -88,5 +89,30 @@ def main(only: str = ""):
     print("\n".join(rows))
 
 
+def hanging_cost(repeats: int = 5) -> None:
+    """Cost of a pass-by with two hanging sleepers (a Python spring-force callback each) against the base
+    pass-by, alternated in this process; prints the median ratio."""
+    import statistics
+
+    from urva_exudyn.passby import simulate
+    sc = model_scenario()
+    x, L = sc.conditions.step_position_m, sc.track.nominal_spacing_m
+    hanging = _hand_void(sc, [x, x + L], 1e-3, 1.0)
+    simulate(sc)
+    ratios = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        simulate(sc)
+        base = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        simulate(hanging)
+        ratios.append((time.perf_counter() - t0) / base)
+    print(f"two hanging sleepers / base pass-by: median {statistics.median(ratios):.2f} "
+          f"(range {min(ratios):.2f}-{max(ratios):.2f}, {repeats} pairs)")
+
+
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "")
+    if sys.argv[1:] == ["cost"]:
+        hanging_cost()
+    else:
+        main(sys.argv[1] if len(sys.argv) > 1 else "")
