@@ -34,7 +34,8 @@ FADE_M = (0.02, 0.12)
 FLAT_OFFSETS_M = (-0.02, 0.0, 0.02, 0.04)
 #: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase, averaged over
 #: the passes over it, reaches this (a 5-sigma peak per pass; white noise alone gives some 10-20 at the
-#: best of a few hundred phases); below it the run's flat is put where it strikes outside the simulated span
+#: best of a few hundred phases); below it, in a simulated span shorter than a wheel turn, the run's flat is
+#: put where it strikes after the span (a longer span always holds an impact: the best phase is kept)
 FLAT_MIN_SCORE = 25.0
 #: contact wheels closer than this along the vehicle belong to one wheel group (a bogie), m
 GROUP_GAP_M = 4.0
@@ -91,9 +92,11 @@ class WheelFlat(Effect):
                 continue
             speed = None if res.vehicle else model.scenario.soil.c_rayleigh_m_s if hasattr(
                 model.scenario.soil, "c_rayleigh_m_s") else None
-            x, score = folded_peak_x_m(model, res, channels, 2 * math.pi * radius, wave_speed_m_s=speed)
-            if score < FLAT_MIN_SCORE:
-                x = model.lead_path_m[1] + 0.1     # nothing seen: the first impact after the simulated span
+            period = 2 * math.pi * radius
+            x, score = folded_peak_x_m(model, res, channels, period, wave_speed_m_s=speed)
+            start, end = model.lead_path_m
+            if score < FLAT_MIN_SCORE and end - start < period - 0.2:
+                x = end + 0.1       # nothing seen in a span shorter than a turn: the flat strikes after it
             phases[model.run.name] = float(x)
         return dataclasses.replace(self, phases_x_m=phases)
 
