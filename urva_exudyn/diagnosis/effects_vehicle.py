@@ -298,6 +298,15 @@ def wheel_groups(vehicle) -> list[tuple[float, ...]]:
     return [tuple(g) for g in groups]
 
 
+#: window of the energy envelopes that other_wheels correlates first (s)
+ENVELOPE_WINDOW_S = 0.05
+
+
+def _above_floor(energy: np.ndarray) -> np.ndarray:
+    """The amplitude envelope of what rises above the energy envelope's median (the noise floor)."""
+    return np.sqrt(np.maximum(energy - np.median(energy), 0.0))
+
+
 #: spacings searched for further wheel groups (m): 1-40 m (a tram's bogies are 8-15 m apart), 5 cm steps
 OTHER_WHEELS_SEARCH_M = np.arange(1.0, 40.0001, 0.05)
 #: how many located spacings start the fit
@@ -353,11 +362,10 @@ class OtherWheels(Effect):
             if not res.ground:
                 continue
             delays = spacings / max(model.speed_m_s, 1e-9)
-            window = 0.05
-            env = dataclasses.replace(res, residual={k: np.sqrt(np.maximum(
-                envelope(v, res.rate_hz, window) - np.median(envelope(v, res.rate_hz, window)), 0.0))
-                for k, v in res.residual.items()},
-                base={k: np.sqrt(envelope(v, res.rate_hz, window)) for k, v in res.base.items()})
+            env = dataclasses.replace(res, residual={k: _above_floor(envelope(v, res.rate_hz, ENVELOPE_WINDOW_S))
+                                                     for k, v in res.residual.items()},
+                                      base={k: np.sqrt(envelope(v, res.rate_hz, ENVELOPE_WINDOW_S))
+                                            for k, v in res.base.items()})
             env_sum += delay_correlation(env, res.ground, delays)
             sig_sum += delay_correlation(res, res.ground, delays)
             used += 1
