@@ -4,7 +4,8 @@ A public name is one in a module's ``__all__`` (every module has one).  A functi
 with parameters other than ``self``/``cls`` needs a ``Parameters`` section naming each of them, and a function, or a method with
 parameters, that returns something needs a ``Returns`` (or ``Yields``) section (a method
 without parameters may say what it returns in its summary line).  A class documents its constructor's
-parameters (dataclass fields included) in ``Parameters`` or ``Attributes``.
+parameters (dataclass fields included) in ``Parameters`` or ``Attributes``, its own or a
+base class's; a method that overrides a documented one may inherit its docstring.
 """
 from __future__ import annotations
 
@@ -85,7 +86,10 @@ def problems_of(name: str, obj) -> list[str]:
     out = []
     wanted = parameters_of(obj)
     if inspect.isclass(obj):
-        body = found.get("Parameters", "") + "\n" + found.get("Attributes", "")
+        # fields inherited from a documented base class are documented there
+        body = "\n".join(section for klass in obj.__mro__ if klass.__module__.startswith("urva_exudyn")
+                          for title, section in sections(inspect.getdoc(klass) or "").items()
+                          if title in ("Parameters", "Attributes"))
     else:
         body = found.get("Parameters", "")
     if wanted:
@@ -117,7 +121,8 @@ def public_objects(module_name: str):
                 for attr, member in vars(obj).items():
                     if attr.startswith("_") or not inspect.isfunction(member):
                         continue
-                    yield f"{module_name}.{name}.{attr}", member
+                    # an override without a docstring inherits its base's (inspect.getdoc)
+                    yield f"{module_name}.{name}.{attr}", getattr(obj, attr)
 
 
 #: modules whose docstrings are being completed; this set only shrinks, and must end empty
