@@ -141,14 +141,41 @@ class PassBy:
     rail: RailHistory | None = None   # rail node deflections at the solution period
 
     def wheel(self, name: str) -> WheelRecord:
-        """The record of the contact wheel ``name`` (KeyError if none)."""
+        """The record of one contact wheel.
+
+        Parameters
+        ----------
+        name : str
+            The contact body's name.
+
+        Returns
+        -------
+        WheelRecord
+            Its record.
+
+        Raises
+        ------
+        KeyError
+            When there is no such contact wheel.
+        """
         for w in self.wheels:
             if w.name == name:
                 return w
         raise KeyError(f"no contact wheel {name!r} (have {', '.join(w.name for w in self.wheels)})")
 
     def phase_times_s(self, wheel: str) -> np.ndarray | None:
-        """Times at which ``wheel`` reaches the four contact phases of the step."""
+        """Times at which a wheel reaches the four contact phases of the step.
+
+        Parameters
+        ----------
+        wheel : str
+            The contact body's name.
+
+        Returns
+        -------
+        numpy.ndarray or None
+            The four times, in s (None without a step or at rest).
+        """
         if self.phases_m is None or self.speed_m_s <= 0:
             return None
         return (self.phases_m - self.wheel(wheel).x_start_m) / self.speed_m_s
