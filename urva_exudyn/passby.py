@@ -133,7 +133,51 @@ def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: 
 
 @dataclass
 class PassByModel:
-    """An assembled pass-by model: the Exudyn system and the handles to read it (internal)."""
+    """An assembled pass-by model: the Exudyn system and the handles to read it (internal).
+
+    Attributes
+    ----------
+    system_container, mbs : exudyn.SystemContainer, exudyn.MainSystem
+        The Exudyn system.
+    contact : urva_exudyn.contact.MovingContact
+        The contact's user functions.
+    track_model : urva_exudyn.track.TrackModel
+        The track built (a window of the full track, or all of it).
+    vehicle : urva_exudyn.vehicle.Vehicle
+        The vehicle with the scenario's conditions.
+    handles : urva_exudyn.vehicle_build.VehicleHandles
+        The vehicle's Exudyn items.
+    geometry : PassByGeometry
+        The pass-by's geometry (its track: the one built).
+    settings : PassBySettings
+        The settings.
+    rigid_static : urva_exudyn.vehicle.StaticSolution
+        The vehicle's static solution on rigid supports (wheel loads in N).
+    hertz : dict
+        Wheel name -> C_H, in N/m^1.5.
+    hertz_source : str
+        How C_H was chosen.
+    phases_m : numpy.ndarray or None
+        The step's four contact phases (wheel-centre x, m).
+    ballast_sensors : list
+        Per support, the sensor of its ballast force (None for a missing one).
+    body_sensors : dict
+        The vehicle's sensors.
+    speed_m_s : float
+        Vehicle speed, in m/s.
+    step_position_m : float
+        The step's x, in m.
+    localised : bool
+        Fine steps are needed only around known irregularities.
+    graphics : object
+        The drawing of bodies and rail head (None in a window's chunk).
+    full_track : Track or None
+        The whole pass-by's track.
+    end_loads : dict
+        Window: rail end node x (m) -> (force in N, moment in N m) of the rail beyond.
+    path_cpu_s : float
+        CPU s spent tabulating the wheel-centre paths.
+    """
 
     system_container: object
     mbs: object

@@ -69,6 +69,13 @@ class RailInterpolation:
     an ANCF node); ``weights(e, x)`` gives the matching weights as Python
     floats.  By the principle of virtual work the same weights distribute a
     vertical point force at x onto those coordinates.
+
+    Attributes
+    ----------
+    theory : str
+        ``"euler_bernoulli"`` or ``"timoshenko"``.
+    element_x_m : tuple of float
+        The element ends, increasing, in m.
     """
 
     theory: str
@@ -85,18 +92,53 @@ class RailInterpolation:
         return len(self.element_x_m) - 1
 
     def element_of(self, x_m: float) -> int:
-        """Index of the element containing x (clipped to the rail)."""
+        """Index of the element containing x (clipped to the rail).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        int
+            The element index.
+        """
         i = int(np.searchsorted(self.element_x_m, x_m, side="right")) - 1
         return min(max(i, 0), self.element_count - 1)
 
     def entries(self, element: int) -> tuple[tuple[int, int], ...]:
-        """(node index, kind) of the coordinates the deflection in ``element`` depends on."""
+        """(node index, kind) of the coordinates the deflection in an element depends on.
+
+        Parameters
+        ----------
+        element : int
+            Element index.
+
+        Returns
+        -------
+        tuple of tuple
+            (node index, kind) pairs, kind 0 for y and 1 for the node's second coordinate.
+        """
         if self.theory == "timoshenko":
             return ((2 * element, 0), (2 * element + 1, 0), (2 * element + 2, 0))
         return ((element, 0), (element, 1), (element + 1, 0), (element + 1, 1))
 
     def weights(self, element: int, x_m: float) -> tuple[float, ...]:
-        """The weights of :meth:`entries` at x (scalar arithmetic, for the contact's inner loop)."""
+        """The weights of :meth:`entries` at x (scalar arithmetic, for the contact's inner loop).
+
+        Parameters
+        ----------
+        element : int
+            Element index.
+        x_m : float
+            Position inside it, in m.
+
+        Returns
+        -------
+        tuple of float
+            One weight per entry (slope weights in m).
+        """
         a, b = self.element_x_m[element], self.element_x_m[element + 1]
         length = b - a
         xi = (x_m - a) / length
@@ -172,6 +214,21 @@ class TrackModel:
     after ``mbs.Assemble()``.  ``rail_slope_index`` is each node's second
     coordinate: the slope y' of an ANCF node, the rotation theta of a
     Timoshenko node.
+
+    Attributes
+    ----------
+    track : Track
+        The track built.
+    node_x_m : numpy.ndarray
+        Rail node positions, in m.
+    rail_nodes, elements : list of int
+        Exudyn node and object numbers of the rail.
+    support_rail_node : list of int
+        Per support, the index of the rail node above it.
+    sleeper_nodes, pad_connectors, ballast_connectors : list
+        Per support, Exudyn numbers (None for a missing support).
+    rail_vertical_index, rail_slope_index, sleeper_index : numpy.ndarray
+        Global ODE2 indices (after :meth:`read_indices`; -1 for a missing sleeper).
     """
 
     track: Track
@@ -196,7 +253,13 @@ class TrackModel:
         return 2 if self.track.rail.theory == "timoshenko" else 3
 
     def read_indices(self, mbs) -> None:
-        """Fill the global coordinate indices (call after ``mbs.Assemble()``)."""
+        """Fill the global coordinate indices (call after ``mbs.Assemble()``).
+
+        Parameters
+        ----------
+        mbs : exudyn.MainSystem
+            The assembled system.
+        """
         starts = np.array([mbs.GetNodeODE2Index(n) for n in self.rail_nodes])
         self.rail_vertical_index = starts + 1
         self.rail_slope_index = starts + self._second_coordinate
@@ -210,7 +273,18 @@ class TrackModel:
 
     def vertical_interpolation(self, x_m: float) -> tuple[int, tuple[int, ...], tuple[float, ...]]:
         """(element, global ODE2 indices, weights): the rail's vertical deflection at x is
-        sum(weights * q[indices]) (after :meth:`read_indices`)."""
+        sum(weights * q[indices]) (after :meth:`read_indices`).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        tuple
+            (element index, global ODE2 indices, weights).
+        """
         interpolation = self.interpolation
         element = interpolation.element_of(x_m)
         indices = tuple(int((self.rail_vertical_index if kind == 0 else self.rail_slope_index)[node])
@@ -218,7 +292,18 @@ class TrackModel:
         return element, indices, interpolation.weights(element, x_m)
 
     def element_of(self, x_m: float) -> int:
-        """Index of the rail element containing x (clipped to the rail)."""
+        """Index of the rail element containing x (clipped to the rail).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        int
+            The element index.
+        """
         return self.interpolation.element_of(x_m)
 
     def element_coordinates(self, element: int) -> tuple[list[int], tuple[int, ...]]:
@@ -247,7 +332,18 @@ class TrackModel:
 
     def shape_at(self, x_m: float) -> tuple[int, np.ndarray]:
         """(element, N): the rail's vertical deflection at x is N @ the element's coordinates of
-        :meth:`RailInterpolation.entries` ([y_a, y'_a, y_b, y'_b] for ANCF)."""
+        :meth:`RailInterpolation.entries` ([y_a, y'_a, y_b, y'_b] for ANCF).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        tuple
+            (element index, numpy.ndarray of weights).
+        """
         element = self.element_of(x_m)
         return element, np.array(self.interpolation.weights(element, x_m))
 
@@ -497,6 +593,17 @@ class LinearisedTrack:
     node, in node order (``rail_dof[i] = (2i, 2i + 1)``), then the sleepers of
     the present supports.  ``support_dof[j]`` = (rail y, sleeper) positions of
     support j (-1 for the sleeper of a missing one).
+
+    Attributes
+    ----------
+    mass, stiffness, damping : numpy.ndarray
+        Mass (kg), stiffness (N/m) and damping (N s/m) matrices.
+    node_x_m : numpy.ndarray
+        Rail node positions, in m.
+    rail_dof : numpy.ndarray
+        (n_nodes, 2) positions of each node's y and second coordinate.
+    support_dof : numpy.ndarray
+        (n_supports, 2) positions of each support's rail y and sleeper.
     """
 
     mass: np.ndarray
