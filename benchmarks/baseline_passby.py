@@ -5,10 +5,14 @@ geometric nonlinearity is negligible at these deflections), same vehicle
 (``urva_exudyn.vehicle.vehicle_matrices``), same Hertz law, same wheel-centre
 path tables and the same pass-by geometry as :func:`urva_exudyn.passby.simulate`.
 Chung-Hulbert generalized-alpha (alpha_m, alpha_f from the spectral radius),
-fixed step, the linear part's effective stiffness factorised once; the contact
-condensed onto the wheels: with precomputed S^-1 e_i for every rail and wheel
-coordinate, each step needs one sparse solve and a Newton iteration on the
-wheels' penetrations only.
+fixed step, as lean as plain numpy/scipy allows: the effective matrix S of the
+linear part, in reverse Cuthill-McKee order, factorised once as a band (LAPACK
+dgbtrf) and solved in place (dgbtrs); the generalized-alpha history as one
+in-place sparse product of [q; v; a] (no concatenation, no per-step arrays of
+the system's size); the contact condensed onto the wheels: S^-1 between the
+contact coordinates, cached per pair of rail elements under the wheels, gives
+the 2 x 2 Newton on the penetrations (warm-started from the previous step),
+and one more banded solve adds the contact forces.
 
 It is a reference for speed and an independent implementation for the
 peak values; it is not part of the package.
