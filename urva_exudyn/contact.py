@@ -20,10 +20,11 @@ rail down.  Contact is lost when d_w < 0 and found again when it is positive.
 
 Exudyn route: a Python ``PreNewtonResidualUserFunction`` computes the forces
 before every residual evaluation and writes each wheel's into one
-``ObjectGenericODE2`` (no mass, stiffness or damping; its ``forceVector``
-spans the nodes of the rail element under the wheel and the wheel's node, one
-object per wheel and element, :func:`add_contact_elements`): one
-``SetObjectParameter`` call per wheel and evaluation.  A
+``ObjectGenericODE2`` per wheel (no mass, stiffness or damping; its
+``forceVector`` spans the rail nodes the wheel passes over and the wheel's
+node, :func:`add_contact_elements`): one ``SetObjectParameter`` call per wheel
+and evaluation.  (One object per wheel and element costs about 0.4 us per
+object and step in Exudyn's residual: a long track pays for it.)  A
 ``SystemJacobianUserFunction`` adds the contact stiffness
 k = 1.5 C_H d^0.5 g g^T (g = dd/dq).  Element, shape functions and geometry
 are computed once per time step (the first evaluation at a new time); per
@@ -135,12 +136,13 @@ def hertz_force(penetration_m, hertz_constant: float):
 
 @dataclass(frozen=True)
 class ContactElement:
-    """The Exudyn force object of one wheel over one rail element.
+    """Where one wheel's force over one rail element goes in the wheel's Exudyn force object.
 
-    An ``ObjectGenericODE2`` without mass, stiffness or damping over the
-    element's rail nodes and the wheel's node: its constant ``forceVector``
-    carries the contact force of the wheel on the rail coordinates (-F N) and
-    on the wheel (+F), written in one call per residual evaluation.
+    The object is an ``ObjectGenericODE2`` without mass, stiffness or damping
+    over the rail nodes of the wheel's travel and the wheel's node: its
+    constant ``forceVector`` carries the contact force of the wheel on the
+    element's rail coordinates (-F N) and on the wheel (+F), written in one
+    call per residual evaluation.
 
     Attributes
     ----------
@@ -163,7 +165,7 @@ class ContactElement:
 
 def add_contact_elements(mbs, rail, wheel_node: int, wheel_vertical_coordinate: int, x_from_m: float,
                          x_to_m: float) -> dict[int, ContactElement]:
-    """One force object (:class:`ContactElement`) per rail element that a wheel meets between two x.
+    """The force object of a wheel over the rail elements it meets between two x, and each element's place in it.
 
     Parameters
     ----------
@@ -181,7 +183,7 @@ def add_contact_elements(mbs, rail, wheel_node: int, wheel_vertical_coordinate: 
     Returns
     -------
     dict of int to ContactElement
-        Rail element index -> its force object for this wheel.
+        Rail element index -> its positions in the wheel's force object (one object for all).
     """
     from exudyn.itemInterface import ObjectGenericODE2, VObjectGenericODE2
 
@@ -189,13 +191,21 @@ def add_contact_elements(mbs, rail, wheel_node: int, wheel_vertical_coordinate: 
     wheel_size = len(mbs.GetNode(wheel_node)["referenceCoordinates"])
     first = interpolation.element_of(x_from_m)
     last = interpolation.element_of(x_to_m)
+    nodes, offsets, size = [], {}, 0
+    for element in range(first, last + 1):
+        for node in rail.element_coordinates(element)[0]:
+            if node not in offsets:
+                offsets[node] = size
+                nodes.append(node)
+                size += len(mbs.GetNode(node)["referenceCoordinates"])
+    obj = mbs.AddObject(ObjectGenericODE2(nodeNumbers=[*nodes, wheel_node], forceVector=[0.0] * (size + wheel_size),
+                                          visualization=VObjectGenericODE2(show=False)))
     out = {}
     for element in range(first, last + 1):
-        nodes, rail_positions = rail.element_coordinates(element)
-        size = sum(len(mbs.GetNode(n)["referenceCoordinates"]) for n in nodes)
-        obj = mbs.AddObject(ObjectGenericODE2(nodeNumbers=[*nodes, wheel_node], forceVector=[0.0] * (size + wheel_size),
-                                              visualization=VObjectGenericODE2(show=False)))
-        out[element] = ContactElement(obj, size + wheel_size, rail_positions, size + wheel_vertical_coordinate)
+        element_nodes, rail_positions = rail.element_coordinates(element)
+        per_node = len(mbs.GetNode(element_nodes[0])["referenceCoordinates"])
+        positions = tuple(offsets[element_nodes[p // per_node]] + p % per_node for p in rail_positions)
+        out[element] = ContactElement(obj, size + wheel_size, positions, size + wheel_vertical_coordinate)
     return out
 
 
