@@ -58,7 +58,14 @@ def peak_memory_mib(function, overrides: list[str]) -> float:
 def _memory_child(name: str, overrides: list[str]) -> None:
     function = {"simulate": simulate, "baseline_passby": baseline_passby}[name]
     function(load_scenario(None, overrides))
-    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)   # Linux: KiB
+    # VmHWM, not ru_maxrss: Linux keeps ru_maxrss across fork and exec, so a child would report its parent's peak
+    status = Path("/proc/self/status")
+    if status.exists():
+        for line in status.read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                print(float(line.split()[1]) / 1024)
+                return
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
 
 
 def row(name, sleepers, steps, rate, per_step, peak, extra="") -> str:
