@@ -122,8 +122,7 @@ def public_objects(module_name: str):
 
 #: modules whose docstrings are being completed; this set only shrinks, and must end empty
 PENDING = {"urva_exudyn", "urva_exudyn.contact", "urva_exudyn.passby", "urva_exudyn.track",
-           "urva_exudyn.job", "urva_exudyn.track_receptance", "urva_exudyn.csvfile",
-           "urva_exudyn.soil.falling_weight", *(m for m in module_names() if m.startswith("urva_exudyn.diagnosis"))}
+           *(m for m in module_names() if m.startswith("urva_exudyn.diagnosis"))}
 
 
 @pytest.mark.parametrize("module_name", module_names())

@@ -102,11 +102,23 @@ def read_text(path: str | Path) -> str:
 class CsvTable:
     """A CSV file read by the rules of this module: the header and the data lines as text.
 
-    ``names`` are the column names, ``header_line`` the header's line number
-    (1-based), ``lines`` the line number of each data row and ``fields`` the
-    fields of all rows, row after row (row ``i``, column ``j`` is
-    ``fields[i * len(names) + j]``).  Numbers are parsed per column on demand
-    (:meth:`numbers`, :meth:`time_axis`), so unused columns are never parsed.
+    Numbers are parsed per column on demand (:meth:`numbers`,
+    :meth:`time_axis`), so unused columns are never parsed.  ``len(table)``
+    is the number of data rows.
+
+    Attributes
+    ----------
+    source : str
+        The file's name, as errors quote it.
+    names : tuple of str
+        The column names of the header.
+    header_line : int
+        The header's line number (1-based).
+    lines : numpy.ndarray
+        The line number (1-based) of each data row.
+    fields : list of str
+        The fields of all rows, row after row: row ``i``, column ``j`` is
+        ``fields[i * len(names) + j]``.
     """
 
     source: str

@@ -20,9 +20,31 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = ["RunResult", "run", "ground_motion", "RECORD_PERIODS", "check_record_length", "write_run",
+           "wave_field_map", "write_wave_field", "write_vtk", "run_case", "text_summary"]
+
+
 @dataclass(frozen=True)
 class RunResult:
-    """A pass-by and the ground motion it causes, with the standard indicators."""
+    """A pass-by and the ground motion it causes, with the standard indicators.
+
+    Attributes
+    ----------
+    scenario : urva_exudyn.scenario.Scenario
+        The scenario that was run.
+    passby : urva_exudyn.passby.PassBy
+        The pass-by: body signals, contact forces, sleeper forces.
+    ground : urva_exudyn.soil.GroundMotion
+        Displacement and velocity at every receiver (m, m/s, vertical up).
+    receiver_names : tuple of str
+        The receivers' names, in the order of ``ground``'s rows.
+    indicators : dict
+        Receiver name -> its indicators (:func:`urva_exudyn.metrics.indicators`).
+    indicator_window_s : float
+        Running r.m.s. window of the indicators, s.
+    stage_times_s : dict
+        Wall time of each stage (``passby``, ``soil``, ``metrics``, ``plots``), s.
+    """
 
     scenario: object
     passby: object                 # simulate.PassBy
@@ -33,6 +55,23 @@ class RunResult:
     stage_times_s: dict = field(default_factory=dict)
 
     def ground_velocity(self, name: str) -> np.ndarray:
+        """The vertical ground velocity at one receiver.
+
+        Parameters
+        ----------
+        name : str
+            A receiver's name (one of ``receiver_names``).
+
+        Returns
+        -------
+        numpy.ndarray
+            Velocity on the ground's time grid, m/s (up).
+
+        Raises
+        ------
+        ValueError
+            If ``name`` is not a receiver's.
+        """
         return self.ground.velocity_m_s[self.receiver_names.index(name)]
 
     def summary(self) -> dict:
@@ -89,7 +128,31 @@ class RunResult:
 
 
 def run(scenario, *, solution_file: str | Path | None = None, progress: bool = False) -> RunResult:
-    """Pass-by, soil and indicators of ``scenario`` (no files; see :func:`write_run`)."""
+    """Pass-by, soil and indicators of ``scenario`` (no files; see :func:`write_run`).
+
+    Parameters
+    ----------
+    scenario : urva_exudyn.scenario.Scenario
+        What to run (:func:`urva_exudyn.load_scenario`).
+    solution_file : str or Path, optional
+        Where Exudyn writes its solution file (for the viewer); none by default.
+    progress : bool
+        Show progress bars.
+
+    Returns
+    -------
+    RunResult
+        The pass-by, the ground motion at the scenario's receivers and their
+        indicators (on a record extended with rest to at least 1 s).
+
+    Raises
+    ------
+    InputError
+        If the scenario cannot be run as given (e.g. a record too short for
+        the soil stage, :func:`check_record_length`).
+    SolverError
+        If the pass-by's solver fails.
+    """
     from .metrics import indicators
     from .passby import simulate
 
@@ -141,6 +204,12 @@ def ground_motion(scenario, passby, *, soil=None, receivers_xy_m=None, subdivisi
     -------
     GroundMotion
         Displacement and velocity (m, m/s, vertical up) at every receiver.
+
+    Raises
+    ------
+    InputError
+        If the record is too short for the soil stage (:func:`check_record_length`)
+        or the soil model's options are not allowed.
     """
     from .soil import propagate
     check_record_length(passby.time_s, scenario.soil_model.frequency_max_hz)
@@ -177,6 +246,13 @@ def check_record_length(time_s: np.ndarray, frequency_max_hz: float) -> None:
         The pass-by's uniform time grid, s.
     frequency_max_hz : float
         The soil stage's frequency limit (``soil_model.frequency_max_hz``), Hz.
+
+    Raises
+    ------
+    InputError
+        If the record lasts less than ``RECORD_PERIODS / frequency_max_hz``:
+        on ``soil_model.frequency_max_hz`` when a higher limit below the
+        Nyquist frequency would do, else on ``simulation.duration_s``.
     """
     from .errors import InputError
     duration = float(time_s[-1] - time_s[0])
@@ -213,7 +289,22 @@ def _at_least(time_s: np.ndarray, signals: np.ndarray, duration_s: float):
 
 
 def write_run(result: RunResult, out_dir: Path, *, plots: bool = True) -> dict:
-    """Write summary.json, signals.csv and the figures into ``out_dir`` (a staging folder)."""
+    """Write summary.json, signals.csv and the figures into ``out_dir`` (a staging folder).
+
+    Parameters
+    ----------
+    result : RunResult
+        The run to write; its ``stage_times_s`` gains ``plots``.
+    out_dir : Path
+        An existing folder.
+    plots : bool
+        Write the figures of section 4 (PNG).
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json`` (:meth:`RunResult.summary`).
+    """
     from .files import write_csv, write_json
     out_dir = Path(out_dir)
     started = time.perf_counter()
@@ -235,7 +326,26 @@ def wave_field_map(result: RunResult, *, half_width_m: float = 10.0, points: int
     ``frames`` frames from 10 ms before the leading wheel's encounter to 120 ms
     after it (the Rayleigh wave needs ~65 ms to cross 10 m at Haeren), up to
     ``frequency_max_hz`` (200 Hz: the wave pattern, with a sleeper mesh 6x
-    cheaper than the 500 Hz one of the receivers; about 15 s).
+    cheaper than the 500 Hz one of the receivers; about 15 s).  The sleepers
+    act independently here (no coupling through the soil).
+
+    Parameters
+    ----------
+    result : RunResult
+        The run whose sleeper forces drive the ground.
+    half_width_m : float
+        Half the side of the square grid, centred on the step, m.
+    points : int
+        Grid points along each side.
+    frames : int
+        Frames of the map, evenly spaced over the 130 ms window.
+    frequency_max_hz : float
+        The soil stage's frequency limit for the map, Hz.
+
+    Returns
+    -------
+    urva_exudyn.soil.SurfaceMap
+        Vertical surface velocity on the grid, frame by frame (m/s).
     """
     from .soil import surface_map
     pb = result.passby
@@ -255,7 +365,17 @@ def wave_field_map(result: RunResult, *, half_width_m: float = 10.0, points: int
 
 
 def write_wave_field(result: RunResult, out_dir: Path, *, surface=None) -> None:
-    """``wave_field.gif`` and ``wave_field.png`` of :func:`wave_field_map` (or of ``surface``, if given)."""
+    """``wave_field.gif`` and ``wave_field.png`` of :func:`wave_field_map` (or of ``surface``, if given).
+
+    Parameters
+    ----------
+    result : RunResult
+        The run.
+    out_dir : Path
+        An existing folder.
+    surface : urva_exudyn.soil.SurfaceMap, optional
+        A map already computed (default: :func:`wave_field_map` of ``result``).
+    """
     from .soil.plots import animate_surface, plot_surface_snapshot
     surface = wave_field_map(result) if surface is None else surface
     animate_surface(surface, Path(out_dir) / "wave_field.gif")
@@ -269,6 +389,15 @@ def write_vtk(result: RunResult, out_dir: Path, *, surface=None) -> None:
     points' height ``simulation.view_deflection_scale`` times the deflection)
     and ``vtk/ground_surface.pvd`` (the grid of :func:`wave_field_map`, or
     ``surface``); see :mod:`urva_exudyn.export`.
+
+    Parameters
+    ----------
+    result : RunResult
+        The run (its pass-by must have a solution file's frames).
+    out_dir : Path
+        The folder under which ``vtk/`` is written.
+    surface : urva_exudyn.soil.SurfaceMap, optional
+        A map already computed (default: :func:`wave_field_map` of ``result``).
     """
     from .export import write_rail_vtk, write_surface_vtk
     folder = Path(out_dir) / "vtk"
@@ -277,7 +406,32 @@ def write_vtk(result: RunResult, out_dir: Path, *, surface=None) -> None:
 
 
 def run_case(scenario_path: str | None, overrides: dict) -> dict:
-    """One sweep case: the scalar results of a run (no files)."""
+    """One sweep case: the scalar results of a run (no files).
+
+    ``run_case.check(scenario_path, overrides)`` validates a case without
+    running it (a sweep checks every case before it starts).
+
+    Parameters
+    ----------
+    scenario_path : str or None
+        A scenario file; None for the built-in default.
+    overrides : dict
+        Dotted scenario keys -> values, as ``--set`` takes them.
+
+    Returns
+    -------
+    dict
+        The numeric scalars of ``summary.json`` (no wall or CPU times, which
+        change from run to run), and per receiver ``<name>_ppv_m_s``,
+        ``_rms_max_m_s``, ``_kb_f_max``, ``_rms_max_vdb`` and ``_vdv_m_s1_75``.
+
+    Raises
+    ------
+    InputError
+        If the scenario or an override is not allowed.
+    SolverError
+        If the pass-by's solver fails.
+    """
     from .scenario import load_scenario
     result = run(load_scenario(scenario_path, overrides))
     summary = result.summary()
@@ -300,7 +454,18 @@ run_case.check = _check_case
 
 
 def text_summary(summary: dict) -> str:
-    """The one-screen text summary of ``urva run``."""
+    """The one-screen text summary of ``urva run``.
+
+    Parameters
+    ----------
+    summary : dict
+        A run's summary (:meth:`RunResult.summary`).
+
+    Returns
+    -------
+    str
+        Conditions, peaks, indicators per receiver and stage wall times, one per line.
+    """
     c = summary["conditions"]
     lines = [f"pass-by at {c['speed_m_s']:.3g} m/s ({c['speed_m_s'] * 3.6:.3g} km/h), tyre k_t = "
              f"{c['tyre_stiffness_n_per_m'] / 1e6:.3g} MN/m, step {c['step_height_m'] * 1e3:.3g} mm x "

@@ -45,6 +45,11 @@ import scipy.sparse.linalg as spla
 from .errors import InputError
 from .track import RailInterpolation, Track, linearised_matrices
 
+__all__ = ["RECEPTANCE_SLEEPERS", "SCALE_NAMES", "LinearTrack", "ABSORBING_END_LOSS_FACTOR", "linearise_track",
+           "Receptance", "position_x", "default_frequencies_hz", "receptance", "receptance_matrix",
+           "transfer_receptance", "static_stiffness_n_per_m", "find_peaks_hz", "track_for_receptance",
+           "plot_receptance"]
+
 #: sleepers used for receptance work when the caller does not choose: a 20-sleeper
 #: track reflects waves from its free rail ends and errs by 20-130 % above 600 Hz
 #: (errors of 20-130 % above 600 Hz with 20 sleepers); 80 sleepers put the ends 28 m away, and the
@@ -62,6 +67,28 @@ class LinearTrack:
 
     ``K = stiffness_rail + k_pad * stiffness_pad + k_ballast * stiffness_ballast`` with
     the factors relative to the track's own values (1 = as built), and likewise D and M.
+    The coordinates are the rail's vertical ones (y and its slope or rotation at
+    every node) and the sleepers' heights; matrices in SI units (kg, N/m, N s/m).
+
+    Attributes
+    ----------
+    track : Track
+        The track that was linearised.
+    node_x_m : numpy.ndarray
+        x of the rail nodes, m.
+    rail_dof : numpy.ndarray
+        (n_nodes, 2): index of each node's y and y' (or theta) in the reduced system.
+    mass_rail, mass_sleeper : scipy.sparse.csc_matrix
+        Mass of the rail, and of the sleepers (scaled by ``sleeper_mass``), kg.
+    stiffness_rail, stiffness_pad, stiffness_ballast : scipy.sparse.csc_matrix
+        Stiffness of the rail, the railpads and the ballast, N/m.
+    damping_pad, damping_ballast : scipy.sparse.csc_matrix
+        Viscous damping of the railpads and the ballast, N s/m.
+    loss_pad, loss_ballast : scipy.sparse.csc_matrix or None
+        Each support's pad (ballast) stiffness times its loss factor, N/m; None
+        when every loss factor is zero.
+    loss_ends : scipy.sparse.csc_matrix or None
+        The absorbing rail ends' loss stiffness (see :func:`linearise_track`), N/m.
     """
 
     track: Track
@@ -80,7 +107,19 @@ class LinearTrack:
 
     def matrices(self, k_pad: float = 1.0, c_pad: float = 1.0, k_ballast: float = 1.0,
                  c_ballast: float = 1.0, sleeper_mass: float = 1.0):
-        """(M, K, D) as sparse matrices with the support groups scaled by the given factors."""
+        """(M, K, D) as sparse matrices with the support groups scaled by the given factors.
+
+        Parameters
+        ----------
+        k_pad, c_pad, k_ballast, c_ballast, sleeper_mass : float
+            Factors on the railpad stiffness and damping, the ballast stiffness
+            and damping and the sleeper masses, relative to the track's (1 = as built).
+
+        Returns
+        -------
+        tuple of scipy.sparse.csc_matrix
+            Mass (kg), stiffness (N/m) and damping (N s/m).
+        """
         mass = self.mass_rail + sleeper_mass * self.mass_sleeper
         stiffness = self.stiffness_rail + k_pad * self.stiffness_pad + k_ballast * self.stiffness_ballast
         damping = c_pad * self.damping_pad + c_ballast * self.damping_ballast
@@ -92,6 +131,18 @@ class LinearTrack:
         The rail's stiffness times its loss factor, plus the pad and ballast
         loss patterns scaled with their stiffness factors (a loss factor
         belongs to its spring: scaling k scales k eta).
+
+        Parameters
+        ----------
+        k_pad, k_ballast : float
+            Factors on the railpad and ballast stiffness (1 = as built).
+        **_
+            Other scale factors (damping, masses), which do not enter K_loss.
+
+        Returns
+        -------
+        scipy.sparse.csc_matrix or None
+            K_loss, N/m.
         """
         eta_rail = self.track.rail.loss_factor
         parts = [eta_rail * self.stiffness_rail] if eta_rail else []
@@ -101,10 +152,27 @@ class LinearTrack:
 
     @functools.cached_property
     def interpolation(self) -> RailInterpolation:
+        """The rail's own shape functions between its nodes (Hermite or Timoshenko)."""
         return RailInterpolation.of(self.track.rail.theory, self.node_x_m)
 
     def load_vector(self, x_m: float) -> np.ndarray:
-        """b: the generalised force of a unit vertical point force at x (also the output map)."""
+        """b: the generalised force of a unit vertical point force at x (also the output map).
+
+        Parameters
+        ----------
+        x_m : float
+            Position along the rail, m.
+
+        Returns
+        -------
+        numpy.ndarray
+            b over the reduced coordinates (1 on heights, m on slopes or rotations).
+
+        Raises
+        ------
+        InputError
+            If ``x_m`` is off the rail.
+        """
         if not self.node_x_m[0] <= x_m <= self.node_x_m[-1]:
             raise InputError(f"must lie on the rail, between {self.node_x_m[0]:g} and {self.node_x_m[-1]:g} m",
                              field="position_m", value=x_m)
@@ -130,6 +198,18 @@ def linearise_track(track: Track, *, absorbing_ends_m: float = 0.0) -> LinearTra
     (without it, a 160-sleeper track with an undamped rail on Thompson's
     standard supports still errs by 1-4 dB above 1 kHz).  The time-domain
     pass-by never sees it.
+
+    Parameters
+    ----------
+    track : Track
+        The track to linearise.
+    absorbing_ends_m : float
+        Length of each absorbing rail end, m; 0 for none.
+
+    Returns
+    -------
+    LinearTrack
+        M, K, D (and the loss patterns) split by support group.
     """
     base = linearised_matrices(track)
     pads = linearised_matrices(track.scaled(k_pad_n_per_m=2.0, c_pad_n_s_per_m=2.0))
@@ -188,7 +268,19 @@ def _loss_patterns(track: Track, support_dof: np.ndarray, stiffness_pad: np.ndar
 
 @dataclass(frozen=True)
 class Receptance:
-    """Direct vertical receptance x/F of the rail at one point (eq. 1), complex, m/N."""
+    """Direct vertical receptance x/F of the rail at one point (eq. 1), complex, m/N.
+
+    Attributes
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies, Hz.
+    value_m_per_n : numpy.ndarray
+        Complex receptance at each frequency, m/N.
+    position_m : float
+        Where force and displacement are taken (x along the rail), m.
+    position : str
+        How the position was named: "sleeper", "midspan" or "x" (given in m).
+    """
 
     frequency_hz: np.ndarray
     value_m_per_n: np.ndarray
@@ -197,14 +289,27 @@ class Receptance:
 
     @property
     def magnitude_m_per_n(self) -> np.ndarray:
+        """|x/F|, m/N."""
         return np.abs(self.value_m_per_n)
 
     @property
     def phase_rad(self) -> np.ndarray:
+        """The phase of x/F, rad."""
         return np.angle(self.value_m_per_n)
 
     def peaks_hz(self, **kwargs) -> np.ndarray:
-        """Resonance frequencies: local maxima of the magnitude (see :func:`find_peaks_hz`)."""
+        """Resonance frequencies: local maxima of the magnitude (see :func:`find_peaks_hz`).
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to :func:`find_peaks_hz` (``prominence_db``).
+
+        Returns
+        -------
+        numpy.ndarray
+            Peak frequencies, Hz.
+        """
         return find_peaks_hz(self.frequency_hz, self.magnitude_m_per_n, **kwargs)
 
     @property
@@ -225,8 +330,26 @@ class Receptance:
 
 
 def position_x(track: Track, position: str | float) -> tuple[float, str]:
-    """x of a named receptance position: ``"sleeper"`` (above the middle sleeper),
-    ``"midspan"`` (the middle of the bay after it), or a number (m)."""
+    """x of a named receptance position.
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+    position : str or float
+        ``"sleeper"`` (above the middle sleeper), ``"midspan"`` (the middle of
+        the bay after it), or x itself, m.
+
+    Returns
+    -------
+    tuple of (float, str)
+        x, m, and the position's label ("sleeper", "midspan" or "x").
+
+    Raises
+    ------
+    InputError
+        If ``position`` is a string other than "sleeper" and "midspan".
+    """
     if isinstance(position, str):
         middle = track.middle_support_index()
         x_sleeper = track.supports[middle].position_m
@@ -243,7 +366,19 @@ def default_frequencies_hz(f_min: float = 10.0, f_max: float = 2000.0, per_decad
                            points: int | None = None) -> np.ndarray:
     """Log-spaced frequencies, dense enough to resolve the lightly damped pinned-pinned peak.
 
-    ``points`` gives the number of frequencies instead of ``per_decade``.
+    Parameters
+    ----------
+    f_min, f_max : float
+        The first and the last frequency, Hz.
+    per_decade : int
+        Frequencies per decade.
+    points : int, optional
+        The number of frequencies, instead of ``per_decade``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Frequencies, Hz, evenly spaced on a log scale.
     """
     count = int(np.ceil(per_decade * np.log10(f_max / f_min))) + 1 if points is None else int(points)
     return np.geomspace(f_min, f_max, count)
@@ -253,9 +388,26 @@ def receptance(track: Track | LinearTrack, frequency_hz=None, position: str | fl
                **scales: float) -> Receptance:
     """Direct vertical receptance of the rail (eq. 1) at ``position`` over ``frequency_hz``.
 
-    ``track`` is a :class:`Track` (linearised here) or an already linearised
-    :class:`LinearTrack`; ``scales`` multiply the support groups (see
-    :meth:`LinearTrack.matrices`).  Frequencies default to 10-2000 Hz.
+    Parameters
+    ----------
+    track : Track or LinearTrack
+        The track (linearised here when a :class:`Track`).
+    frequency_hz : array_like, optional
+        Frequencies, Hz; default :func:`default_frequencies_hz` (10-2000 Hz).
+    position : str or float
+        "sleeper", "midspan" or x in m (:func:`position_x`).
+    **scales : float
+        Factors on the support groups (see :meth:`LinearTrack.matrices`).
+
+    Returns
+    -------
+    Receptance
+        x/F at the position, m/N.
+
+    Raises
+    ------
+    InputError
+        If the position is not allowed or off the rail.
     """
     linear = track if isinstance(track, LinearTrack) else linearise_track(track)
     frequency_hz = default_frequencies_hz() if frequency_hz is None else np.asarray(frequency_hz, float)
@@ -295,7 +447,29 @@ def _response_matrix(mass, stiffness, damping, loads: np.ndarray, omega: np.ndar
 
 
 def receptance_matrix(track: Track | LinearTrack, positions_m, frequency_hz, **scales: float) -> np.ndarray:
-    """Point and cross receptances between rail points, H[f, i, j] = u(x_i) / F(x_j) (m/N)."""
+    """Point and cross receptances between rail points, H[f, i, j] = u(x_i) / F(x_j) (m/N).
+
+    Parameters
+    ----------
+    track : Track or LinearTrack
+        The track (linearised here when a :class:`Track`).
+    positions_m : array_like
+        Rail points x, m.
+    frequency_hz : array_like
+        Frequencies, Hz.
+    **scales : float
+        Factors on the support groups (see :meth:`LinearTrack.matrices`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex receptances, m/N, shape (n_f, n_x, n_x).
+
+    Raises
+    ------
+    InputError
+        If a position is off the rail.
+    """
     linear = track if isinstance(track, LinearTrack) else linearise_track(track)
     loads = np.column_stack([linear.load_vector(float(x)) for x in np.atleast_1d(positions_m)])
     mass, stiffness, damping = linear.matrices(**scales)
@@ -321,6 +495,11 @@ def transfer_receptance(track: Track | LinearTrack, frequency_hz, source_m: floa
     -------
     numpy.ndarray
         Complex receptances; one sparse solve per frequency for all positions.
+
+    Raises
+    ------
+    InputError
+        If the source or a position is off the rail.
     """
     linear = track if isinstance(track, LinearTrack) else linearise_track(track)
     outputs = np.column_stack([linear.load_vector(float(x)) for x in np.atleast_1d(positions_m)])
@@ -332,7 +511,27 @@ def transfer_receptance(track: Track | LinearTrack, frequency_hz, source_m: floa
 
 def static_stiffness_n_per_m(track: Track | LinearTrack, position: str | float = "sleeper",
                              **scales: float) -> float:
-    """Static track stiffness F/x at ``position`` (above the middle sleeper by default)."""
+    """Static track stiffness F/x at ``position`` (above the middle sleeper by default).
+
+    Parameters
+    ----------
+    track : Track or LinearTrack
+        The track (linearised here when a :class:`Track`).
+    position : str or float
+        "sleeper", "midspan" or x in m (:func:`position_x`).
+    **scales : float
+        Factors on the support groups (see :meth:`LinearTrack.matrices`).
+
+    Returns
+    -------
+    float
+        F/x, N/m.
+
+    Raises
+    ------
+    InputError
+        If the position is not allowed or off the rail.
+    """
     linear = track if isinstance(track, LinearTrack) else linearise_track(track)
     x_m, _ = position_x(linear.track, position)
     b = linear.load_vector(x_m)
@@ -347,6 +546,20 @@ def find_peaks_hz(frequency_hz: np.ndarray, magnitude: np.ndarray, *, prominence
     surroundings (scipy.signal.find_peaks on 20 log10 |H|); its frequency is
     refined by a parabola through the three samples around it (on log f), so
     the result does not depend on the grid to first order.
+
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies, Hz (increasing).
+    magnitude : numpy.ndarray
+        |H| at those frequencies (any unit).
+    prominence_db : float
+        How far a maximum must stand above its surroundings, dB.
+
+    Returns
+    -------
+    numpy.ndarray
+        Peak frequencies, Hz.
     """
     level = 20 * np.log10(np.asarray(magnitude))
     logf = np.log(np.asarray(frequency_hz))
@@ -362,9 +575,25 @@ def find_peaks_hz(frequency_hz: np.ndarray, magnitude: np.ndarray, *, prominence
 
 
 def track_for_receptance(track: Track, sleeper_count: int | None = RECEPTANCE_SLEEPERS) -> Track:
-    """The track used for receptance work: the given layout extended to ``sleeper_count``
-    regular sleepers when it is a regular track with fewer (a measured receptance
-    comes from an in effect endless track); ``None`` keeps the track as it is."""
+    """The track used for receptance work.
+
+    The given layout is extended to ``sleeper_count`` regular sleepers when it
+    is a regular track (even spacing, identical supports) with fewer: a
+    measured receptance comes from an in effect endless track.  Any other
+    track is kept as it is.
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+    sleeper_count : int or None
+        Sleepers wanted; None keeps the track as it is.
+
+    Returns
+    -------
+    Track
+        The track to linearise.
+    """
     if sleeper_count is None or len(track.supports) >= sleeper_count:
         return track
     regular = np.allclose(np.diff(track.positions_m), track.nominal_spacing_m)
@@ -376,7 +605,19 @@ def track_for_receptance(track: Track, sleeper_count: int | None = RECEPTANCE_SL
 
 def plot_receptance(curves: list[Receptance], path: str | Path, *, title: str = "Direct vertical track receptance",
                     measured: Receptance | None = None) -> None:
-    """Magnitude (log scale) and phase against frequency, as the paper's Figure 2."""
+    """Magnitude (log scale) and phase against frequency, as the paper's Figure 2.
+
+    Parameters
+    ----------
+    curves : list of Receptance
+        The curves to draw.
+    path : str or Path
+        The PNG file to write.
+    title : str
+        The figure's title.
+    measured : Receptance, optional
+        A measured receptance, drawn as points.
+    """
     from .plots import receptance_figure
     figure = receptance_figure(curves, title=title, measured=measured)
     figure.savefig(path, dpi=120)

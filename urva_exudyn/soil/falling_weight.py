@@ -206,8 +206,9 @@ class FallingWeightCheck:
         Side of the square foundation, in m.
     mesh_label : str
         The foundation's subdivision, e.g. ``"4x4"``.
-    soil : Soil
-        The soil.
+    model : GroundModel
+        The soil model of the damped curve (its Green's function and subdisk
+        options); the undamped curve is the same model with every loss factor zero.
     """
 
     distances_m: np.ndarray                 # (n_stations,)
