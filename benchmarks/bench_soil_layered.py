@@ -24,7 +24,8 @@ import scipy.special
 from bench_soil import N_SLEEPERS, SLEEPER, sleeper_forces
 from urva_exudyn.soil import ground_model, haeren_soil, propagate
 from urva_exudyn.soil import lamb, layered_green
-from urva_exudyn.soil.layered import halfspace_profile, one_layer_profile, vertical_flexibility
+from urva_exudyn.soil.layered import halfspace_profile, one_layer_profile
+from urva_exudyn.soil.layered_stiffness import vertical_flexibility
 from urva_exudyn.soil.propagate import _relative_positions, record_spectra, lowpass_taper, TAIL_S
 from urva_exudyn.soil.foundation import RectangleMesh
 

@@ -9,8 +9,8 @@ from urva_exudyn.soil import (Layer, LayeredSoil, RectangleMesh, foundation_resp
                               load_soil, propagate, transfer_to_points)
 from urva_exudyn.soil.coupling import coupled_subdisk_forces
 from urva_exudyn.soil.lamb import LambConstants, lamb_green
-from urva_exudyn.soil.layered import (halfspace_profile, layer_stiffness, surface_flexibility,
-                                      vertical_flexibility)
+from urva_exudyn.soil.layered import halfspace_profile
+from urva_exudyn.soil.layered_stiffness import layer_stiffness, surface_flexibility, vertical_flexibility
 from urva_exudyn.soil.layered_green import TABLES, LayeredGreen, Quadrature
 
 HAEREN = haeren_soil()

@@ -3,7 +3,7 @@
 The modes are the real roots c of det Z(k = omega / c, omega) = 0, Z the
 elastic surface impedance of ``layered.py`` (the surface free of traction,
 motion evanescent in the halfspace), searched as the zeros of the global
-stiffness determinant (``layered.global_determinant``: det Z times the
+stiffness determinant (``layered_stiffness.global_determinant``: det Z times the
 condensation pivots, whose poles would otherwise sit right next to the roots
 of modes trapped in a soft layer under a stiffer one): phase velocities between 0.75 times the
 slowest shear speed and the halfspace's shear speed (leaky modes, faster,
@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .layered import LayeredSoil, global_determinant
+from .layered import LayeredSoil
+from .layered_stiffness import global_determinant
 
 __all__ = ["LOWEST_FRACTION", "DispersionCurves", "dispersion_curves", "fundamental_mode", "surface_wave_content",
            "plot_dispersion"]
@@ -215,7 +216,7 @@ def surface_wave_content(profile: LayeredSoil, frequency_hz, phase_velocity_m_s)
     InputError
         Frequencies that are not a 1D list of finite values > 0.
     """
-    from .layered import vertical_flexibility
+    from .layered_stiffness import vertical_flexibility
 
     shown = profile if profile.min_loss_factor > 0 else profile.with_loss_factor(0.02)
     f = _check(frequency_hz)[:, None]

@@ -68,6 +68,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.special
 
+from .layered_stiffness import root
 from .params import Soil, rayleigh_ratio
 
 __all__ = ["XI_MAX", "S_STEP", "LambConstants", "LambTable", "lamb_dimensionless", "rayleigh_dimensionless",
@@ -80,12 +81,6 @@ S_STEP = 0.05
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 #: Bound on the number of J0 values in one temporary block.
 _BLOCK = 2**22
-
-
-def _root(z):
-    """Square root with Re >= 0, and Im >= 0 on the imaginary axis (radiation into the halfspace)."""
-    w = np.sqrt(np.asarray(z, dtype=complex))
-    return np.where((w.real == 0) & (w.imag < 0), -w, w)
 
 
 @dataclass(frozen=True)
@@ -136,7 +131,7 @@ class LambConstants:
             F(xi), complex, dimensionless.
         """
         xi = np.asarray(xi, dtype=complex)
-        a, b = _root(xi**2 - self.xi_p**2), _root(xi**2 - self.xi_s**2)
+        a, b = root(xi**2 - self.xi_p**2), root(xi**2 - self.xi_s**2)
         d = (2.0 * xi**2 - self.xi_s**2) ** 2 - 4.0 * xi**2 * a * b
         return -self.xi_s**2 * xi * a / d
 
@@ -155,7 +150,7 @@ class LambConstants:
     def residue(self) -> complex:
         """R with F(xi) ~ R xi / (xi^2 - xi_R^2) near the pole: R = -2 xi_R xi_s^2 a(xi_R) / d'(xi_R)."""
         xr = self.xi_rayleigh
-        a, b = _root(xr**2 - self.xi_p**2), _root(xr**2 - self.xi_s**2)
+        a, b = root(xr**2 - self.xi_p**2), root(xr**2 - self.xi_s**2)
         d_prime = (8.0 * xr * (2.0 * xr**2 - self.xi_s**2) - 8.0 * xr * a * b
                    - 4.0 * xr**3 * (b / a + a / b))
         return complex(-2.0 * xr * self.xi_s**2 * a / d_prime)

@@ -57,7 +57,8 @@ import numpy as np
 import scipy.special
 
 from .greens import disk_compliance
-from .layered import LayeredSoil, moduli, root, vertical_flexibility
+from .layered import LayeredSoil
+from .layered_stiffness import moduli, root, vertical_flexibility
 from .params import Soil
 
 __all__ = ["CACHE_VALUES", "SLOWEST_GROUP_FRACTION", "CACHED_MATRIX_ENTRIES", "Quadrature", "DEFAULT_QUADRATURE",
