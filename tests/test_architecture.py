@@ -11,8 +11,8 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "urva_exudyn"
 #: the only modules that may import Exudyn: they build and solve the MainSystem, and the viewer replays it
-EXUDYN_MODULES = {"urva_exudyn.track", "urva_exudyn.vehicle_build", "urva_exudyn.contact", "urva_exudyn.passby",
-                  "urva_exudyn.viewer"}
+EXUDYN_MODULES = {"urva_exudyn.track", "urva_exudyn.vehicle_build", "urva_exudyn.vehicle_graphics",
+                  "urva_exudyn.contact", "urva_exudyn.passby", "urva_exudyn.viewer"}
 
 
 def module_names() -> list[str]:

@@ -333,7 +333,8 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
     from .contact import ContactWheel, MovingContact, hertz_constant_from_linear_stiffness, hertz_constant_from_radii
     from .track import build_track, new_system
     from .vehicle import static_solution, with_conditions
-    from .vehicle_build import add_body_sensors, add_passby_graphics, build_vehicle
+    from .vehicle_build import add_body_sensors, build_vehicle
+    from .vehicle_graphics import add_passby_graphics
 
     settings = settings or scenario.simulation
     c = scenario.conditions

@@ -4,7 +4,7 @@
 Exudyn's SolutionViewer on its solution file (needs a display), with every
 displacement drawn ``simulation.view_deflection_scale`` times its size and the
 vehicle travelling along the rail (see
-:class:`urva_exudyn.vehicle_build.PassByGraphics`); :func:`render_frame` draws
+:class:`urva_exudyn.vehicle_graphics.PassByGraphics`); :func:`render_frame` draws
 one frame of it to a PNG without a display (Exudyn's ray tracer).  They hand
 the rebuilt model to Exudyn's viewer and renderer and build nothing
 themselves; the VTK export for ParaView is :mod:`urva_exudyn.export`.
@@ -23,7 +23,7 @@ def replay_model(scenario, solution_path: str | Path, *, scale: float | None = N
 
     Rebuilds the pass-by model of ``scenario`` (assembled, not solved), loads
     the solution file and multiplies every coordinate in it by ``scale``
-    (:func:`urva_exudyn.vehicle_build.prepare_replay`), so that Exudyn's
+    (:func:`urva_exudyn.vehicle_graphics.prepare_replay`), so that Exudyn's
     graphics draw the deflections that many times their size.
 
     Parameters
@@ -53,7 +53,7 @@ def replay_model(scenario, solution_path: str | Path, *, scale: float | None = N
     from exudyn.utilities import LoadSolutionFile
     from .errors import InputError
     from .passby import build_passby
-    from .vehicle_build import prepare_replay
+    from .vehicle_graphics import prepare_replay
 
     path = Path(solution_path)
     if not path.is_file():
