@@ -18,7 +18,8 @@ from exudyn.itemInterface import (MarkerNodeCoordinate, NodePointGround,
                                   ObjectConnectorCoordinateSpringDamper)
 
 from urva_exudyn.errors import InputError
-from urva_exudyn.vehicle import contact_receptance, load_vehicle, static_contact_loads, static_solution, vehicle_matrices, with_conditions
+from urva_exudyn.vehicle import contact_receptance, static_contact_loads, static_solution, vehicle_matrices, with_conditions
+from urva_exudyn.vehicle_file import load_vehicle
 from urva_exudyn.vehicle_build import add_body_sensors, build_vehicle, read_body_signals
 from urva_exudyn.builtin import builtin_dir
 

@@ -31,7 +31,8 @@ from .rail_profile import ProfileSum, RailProfile, SmoothRail, step_profile
 from .soil import LayeredSoil, Soil, ground_model, soil_from_table
 from .tomlio import ReadContext, Table, read_toml
 from .track_data import Track, load_track, track_from_table
-from .vehicle import Vehicle, vehicle_from_table
+from .vehicle_data import Vehicle
+from .vehicle_file import vehicle_from_table
 
 __all__ = ["PARTS", "DEFAULT_RECEIVER_DISTANCES_M", "Conditions", "Receiver", "SoilModel", "Scenario",
            "conditions_from_table", "soil_model_from_table", "default_scenario_path", "parse_overrides",
@@ -199,7 +200,7 @@ class Scenario:
     ----------
     track : urva_exudyn.track_data.Track
         Rail and sleeper supports.
-    vehicle : urva_exudyn.vehicle.Vehicle
+    vehicle : urva_exudyn.vehicle_data.Vehicle
         Bodies, suspensions and contact wheels.
     soil : urva_exudyn.soil.Soil or urva_exudyn.soil.LayeredSoil
         The ground.

@@ -1,4 +1,4 @@
-"""The vehicle in Exudyn: bodies, spring-dampers and sensors from a :class:`~urva_exudyn.vehicle.Vehicle`.
+"""The vehicle in Exudyn: bodies, spring-dampers and sensors from a :class:`~urva_exudyn.vehicle_data.Vehicle`.
 
 How the bodies are drawn, and the replay of a solution file, are in
 :mod:`urva_exudyn.vehicle_graphics`.
@@ -17,7 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle import GRAVITY_M_S2, StaticSolution, Vehicle
+from .vehicle import StaticSolution
+from .track_data import GRAVITY_M_S2
+from .vehicle_data import Vehicle
 
 __all__ = [
     "BodyHandle", "ContactHandle", "BodyCoordinates", "VehicleHandles", "build_vehicle",
@@ -224,7 +226,7 @@ def build_vehicle(mbs, vehicle: Vehicle, *, gravity: float = GRAVITY_M_S2) -> Ve
     ----------
     mbs : exudyn.MainSystem
         The system added to (before ``mbs.Assemble()``).
-    vehicle : urva_exudyn.vehicle.Vehicle
+    vehicle : urva_exudyn.vehicle_data.Vehicle
         The vehicle (with the run's conditions).
     gravity : float
         Gravitational acceleration g (m/s^2); 0 adds no gravity load.

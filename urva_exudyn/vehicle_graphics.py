@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .track import RAIL_TOP_M
-from .vehicle import Vehicle
+from .vehicle_data import Vehicle
 from .vehicle_build import VehicleHandles
 
 __all__ = ["BodyShape", "PassByGraphics", "add_passby_graphics", "prepare_replay"]
