@@ -1,4 +1,4 @@
-"""Measured data: the measurement folder format, UFF58 files, and their map onto the model.
+"""Measured data: the measurement folder format, UFF58 files as runs, and their map onto the model.
 
 A *measurement* is a folder with one or more *runs*.  A run is a folder with
 
@@ -19,8 +19,8 @@ A *measurement* is a folder with one or more *runs*.  A run is a folder with
   microseconds): the record is put on the uniform grid fitted to it.
 
 A folder that itself holds the two files is a single run.  UFF files
-(``*.uff``, ``*.unv``; dataset 58, ASCII or binary, read with ``pyuff``) are
-runs too: see :func:`read_uff`.
+(``*.uff``, ``*.unv``; dataset 58, ASCII or binary, decoded by
+:mod:`urva_exudyn.uff58`) are runs too: see :func:`read_uff`.
 
 Conventions: positions along the track (``step_position_m``, a
 sensor's ``x_m``) are measured from a sleeper, so sleepers lie at whole
@@ -43,14 +43,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .csvfile import TIME_SPACING_TOLERANCE, check_time_axis, printed_quantum, read_csv
+from .csvfile import check_time_axis, read_csv  # noqa: F401 - check_time_axis: diagnosis.align imports it from here
 from .errors import InputError
 from .files import atomic_output_dir, atomic_write_text, write_csv
 from .scenario import Conditions, conditions_from_table
 from .tomlio import Table
+from .uff58 import UFF_SUFFIXES, Uff58Channel, read_uff58
 
 __all__ = [
-    "QUANTITIES", "SI_UNITS", "STANDARD_GRAVITY_M_S2", "UNITS", "RUN_TOML", "RUN_CSV", "UFF_SUFFIXES",
+    "QUANTITIES", "SI_UNITS", "STANDARD_GRAVITY_M_S2", "UNITS", "RUN_TOML", "RUN_CSV",
     "Sensor", "Run", "Measurement", "read_measurement", "read", "read_uff", "write_measurement",
     "scenario_for_run",
 ]
@@ -78,8 +79,6 @@ UNITS: dict[str, dict[str, float]] = {
 #: the two files of a run folder
 RUN_TOML = "measurement.toml"
 RUN_CSV = "signals.csv"
-#: file suffixes read as UFF (any case)
-UFF_SUFFIXES = (".uff", ".unv", ".uf")
 
 
 def _unit_factor(quantity: str, unit: str, make_error) -> float:
@@ -417,13 +416,7 @@ def _check_dynamic(run: Run) -> None:
 
 
 # ---------------------------------------------------------------------------
-# UFF58
-
-#: UFF58 specific data type (records 8-9, field 1) -> quantity
-_UFF_QUANTITIES = {8: "displacement", 11: "velocity", 12: "acceleration"}
-_UFF_TIME_RESPONSE = 1
-_UFF_TIME_ABSCISSA = (0, 17)  # unknown, time
-_UFF_VERTICAL = {3: 1.0, -3: -1.0}  # response direction +Z / -Z -> sign to "up"
+# UFF58 files as runs (the file itself is decoded by uff58.py)
 
 
 def read_uff(path: str | Path, *, base_conditions: Conditions | None = None) -> Run:
@@ -431,22 +424,9 @@ def read_uff(path: str | Path, *, base_conditions: Conditions | None = None) -> 
 
     Mapping (documented choice):
 
-    * every dataset 58 is one sensor; its name is ID line 1 (``id1``), or
-      ``node<rsp_node>`` when that is empty;
-    * function type (record 6) must be 1, a time response; the abscissa's
-      specific data type (record 8) time (17) or unknown (0), in seconds;
-      evenly spaced (record 7: ``abscissa_spacing`` 1, ``abscissa_min``,
-      ``abscissa_inc``, a uniform grid as stored, 6 significant digits) or
-      uneven with explicit abscissa values that lie on a uniform grid to
-      their stored precision (ASCII E13.5: half a unit of the 6th
-      significant digit; binary: half a float's spacing; or 1e-3 of a step,
-      whichever is larger), then put on that grid as the CSV time column is
-      (:func:`urva_exudyn.csvfile.check_time_axis`); all datasets of one
-      file share one time axis (one clock);
-    * the ordinate's specific data type (record 9) gives the quantity: 8
-      displacement, 11 velocity, 12 acceleration; real data only;
-    * the response direction must be vertical: +Z (3) as is, -Z (-3) with the
-      sign reversed so that positive is up;
+    * every dataset 58 is one sensor, read and checked by
+      :func:`urva_exudyn.uff58.read_uff58` (time responses, vertical, one
+      shared uniform time axis, positive up);
     * units: the ordinate units label (record 9, field 6, e.g. ``mm/s``,
       ``g``) read with :data:`UNITS`; when it is empty or ``NONE``, the
       dataset-164 length factor of the file divides the values (UFF: SI =
@@ -479,43 +459,10 @@ def read_uff(path: str | Path, *, base_conditions: Conditions | None = None) -> 
         by pyuff, holds no dataset 58, breaks one of the rules above, or when
         the channels do not share one time axis or one name is used twice.
     """
-    import pyuff
-
     path = Path(path)
     source = str(path)
-    try:
-        datasets = pyuff.UFF(str(path)).read_sets()
-    except Exception as exc:  # pyuff raises bare Exceptions on malformed files
-        raise InputError(f"cannot be read as a UFF file ({exc})", source=source) from None
-    if isinstance(datasets, dict):
-        datasets = [datasets]
-    starts = _uff_dataset_lines(path)
-    line_of = (lambda k: starts[k] if k < len(starts) else None)
-    length_factor, nodes = 1.0, {}
-    for d in datasets:
-        if d.get("type") == 164:
-            length_factor = float(d.get("length", 1.0)) or 1.0
-        elif d.get("type") in (15, 2411):
-            for n, x, y in zip(d["node_nums"], d["x"], d["y"]):
-                nodes[int(n)] = (float(x), float(y))
-    channels = []
-    for k, d in enumerate(datasets):
-        if d.get("type") != 58:
-            continue
-        channels.append(_uff_channel(d, source, line_of(k), length_factor))
-    if not channels:
-        raise InputError("holds no dataset 58 (function at nodal DOF)", source=source)
-    time_s = channels[0][3]
-    for name, _, _, t, _, line, _ in channels:
-        if t.shape != time_s.shape or np.abs(t - time_s).max() > TIME_SPACING_TOLERANCE * (time_s[1] - time_s[0]):
-            raise InputError(f"dataset 58 of channel {name!r} has another time axis than the first one: "
-                             "the channels of one run share one clock", source=source, line=line)
-    names = [c[0] for c in channels]
-    for c in channels:
-        if names.count(c[0]) > 1:
-            raise InputError("two datasets 58 have the same name (ID line 1)", source=source, line=c[5],
-                             value=c[0])
-
+    record = read_uff58(path)
+    names = [c.name for c in record.channels]
     sidecar = _uff_sidecar(path)
     base = base_conditions or Conditions()
     placements: dict[str, Sensor] = {}
@@ -531,93 +478,37 @@ def read_uff(path: str | Path, *, base_conditions: Conditions | None = None) -> 
     else:
         conditions = base
     sensors, signals = [], {}
-    for name, quantity, unit, _, values, line, node in channels:
+    for channel in record.channels:
+        name, line = channel.name, channel.line
+        unit, factor = _uff_unit(channel, record.length_factor, source)
         place = placements.get(name)
         if place is not None:
-            sensor = Sensor(name, quantity, unit, place.body, place.x_m, place.y_m, place.source, place.line,
-                            place.entry)
-        elif node in nodes:
-            sensor = Sensor(name, quantity, unit, None, nodes[node][0], nodes[node][1], source, line,
-                            f"dataset 58 {name!r}")
+            sensor = Sensor(name, channel.quantity, unit, place.body, place.x_m, place.y_m, place.source,
+                            place.line, place.entry)
+        elif channel.node in record.node_xy_m:
+            x_m, y_m = record.node_xy_m[channel.node]
+            sensor = Sensor(name, channel.quantity, unit, None, x_m, y_m, source, line, f"dataset 58 {name!r}")
         else:
             raise InputError(f"channel has no place: give a [[sensor]] with name = {name!r} and body or "
-                             f"x_m, y_m in a side-car {path.stem}.toml, or node {node}'s coordinates in a "
+                             f"x_m, y_m in a side-car {path.stem}.toml, or node {channel.node}'s coordinates in a "
                              "dataset 15/2411", source=source, line=line, value=name)
         sensors.append(sensor)
-        signals[name] = values
+        signals[name] = factor * channel.values
     run = Run(name=path.stem, folder=path.parent, conditions=conditions, sensors=tuple(sensors),
-              time_s=time_s, signals=signals)
+              time_s=record.time_s, signals=signals)
     _check_dynamic(run)
     return run
 
 
-def _uff_channel(d: Mapping, source: str, line: int | None, length_factor: float):
-    """(name, quantity, unit, time_s, SI values, line, node) of one dataset 58."""
-    name = str(d.get("id1", "")).strip()
-    node = int(d.get("rsp_node", 0))
-    if not name or name.upper() == "NONE":
-        name = f"node{node}"
-
-    def error(problem, value=None):
-        return InputError(problem, source=source, line=line, field=f"dataset 58 {name!r}", value=value)
-
-    if d.get("func_type") != _UFF_TIME_RESPONSE:
-        raise error("function type (record 6) must be 1, a time response", d.get("func_type"))
-    if d.get("abscissa_spec_data_type", 0) not in _UFF_TIME_ABSCISSA:
-        raise error("abscissa (record 8) must be time (specific data type 17)", d.get("abscissa_spec_data_type"))
-    quantity = _UFF_QUANTITIES.get(d.get("ordinate_spec_data_type"))
-    if quantity is None:
-        raise error("ordinate (record 9) must be displacement (8), velocity (11) or acceleration (12)",
-                    d.get("ordinate_spec_data_type"))
-    sign = _UFF_VERTICAL.get(d.get("rsp_dir"))
-    if sign is None:
-        raise error("response direction must be vertical, +Z (3) or -Z (-3): the model is the vertical plane",
-                    d.get("rsp_dir"))
-    data = np.asarray(d["data"])
-    if np.iscomplexobj(data):
-        raise error("has complex data: a time response is real")
-    data = data.astype(float)
-    if d.get("abscissa_spacing") == 1:  # record 7: start and increment, a uniform grid by construction
-        time_s, quantum = float(d["abscissa_min"]) + float(d["abscissa_inc"]) * np.arange(len(data)), None
-    else:
-        time_s = np.asarray(d["x"], dtype=float)
-        quantum = _uff_abscissa_quantum(time_s, d)
-    if len(data) < 4 or time_s.shape != data.shape:
-        raise error(f"needs at least 4 samples and one abscissa per sample, has {len(data)}")
-    bad = ~np.isfinite(data) | ~np.isfinite(time_s)
-    if bad.any():
-        raise error(f"not a finite number (NaN or inf) at sample {int(np.argmax(bad))}")
-    time_s = check_time_axis(time_s, lambda problem, i: error(f"sample {i}: {problem}", float(time_s[i])),
-                             quantum_s=quantum)
-    label = str(d.get("ordinate_axis_units_lab", "")).strip()
-    if label and label.upper() != "NONE":
-        unit = label
-        factor = _unit_factor(quantity, label, lambda p: error(p, label))
-    else:
-        unit = SI_UNITS[quantity] if length_factor == 1.0 else f"{SI_UNITS[quantity]}*{length_factor:g}"
-        factor = 1.0 / length_factor
-    return name, quantity, unit, time_s, sign * factor * data, line, node
-
-
-def _uff_abscissa_quantum(time_s: np.ndarray, d: Mapping) -> np.ndarray:
-    """Printing quantum of explicit (uneven) abscissa values, in s: ASCII files print them E13.5
-    (6 significant digits), binary files store them as single or double floats."""
-    if d.get("binary"):
-        stored = time_s.astype(np.float32 if d.get("ord_data_type") in (2, 5) else float)
-        return np.spacing(np.abs(stored)).astype(float)
-    return printed_quantum([f"{t:.5e}" for t in time_s], time_s)
-
-
-def _uff_dataset_lines(path: Path) -> list[int]:
-    """1-based line numbers of the dataset headers (the line after each opening ``-1``)."""
-    lines = path.read_bytes().decode("latin-1").split("\n")
-    starts, inside = [], False
-    for number, line in enumerate(lines, start=1):
-        if line.strip() == "-1":
-            if not inside:
-                starts.append(number + 1)
-            inside = not inside
-    return starts
+def _uff_unit(channel: Uff58Channel, length_factor: float, source: str) -> tuple[str, float]:
+    """(unit, factor to SI) of a dataset 58: its ordinate units label read with :data:`UNITS`, or
+    without one the file's dataset-164 length factor (SI = value / factor)."""
+    label = channel.unit_label
+    if label:
+        return label, _unit_factor(channel.quantity, label, lambda problem: InputError(
+            problem, source=source, line=channel.line, field=f"dataset 58 {channel.name!r}", value=label))
+    si = SI_UNITS[channel.quantity]
+    return (si if length_factor == 1.0 else f"{si}*{length_factor:g}"), 1.0 / length_factor
 
 
 def _uff_sidecar(path: Path) -> Path | None:
