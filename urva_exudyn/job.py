@@ -234,11 +234,10 @@ def check_record_length(time_s: np.ndarray, frequency_max_hz: float) -> None:
     The low-pass at ``frequency_max_hz`` smears the ground motion over about
     1 / f_max, so on a record shorter than a few such periods the ground motion
     is that of the padding around the record (held, ramped to zero), not of the
-    pass-by.  Measured against the same pass-by on a 2.5 s record, the ground
-    velocity at 2 m and 8 m on the first T seconds errs (relative to its peak)
-    by at most 0.6 % for T f_max >= 9, by 3-7 % at T f_max = 6, by 35-69 % at 3
-    and by 65-100 % below 1.5 (``benchmarks/bench_soil_record_length.py``);
-    ``RECORD_PERIODS`` = 10 periods are required.
+    pass-by.  ``RECORD_PERIODS`` = 10 periods are required: the error of the
+    ground velocity on a record of T s against a long record, by T f_max, is
+    measured by ``benchmarks/bench_soil_record_length.py`` (numbers in the
+    README, "At the edges of the model").
 
     Parameters
     ----------
@@ -325,8 +324,8 @@ def wave_field_map(result: RunResult, *, half_width_m: float = 10.0, points: int
     A ``points`` x ``points`` grid over +-``half_width_m`` around the step,
     ``frames`` frames from 10 ms before the leading wheel's encounter to 120 ms
     after it (the Rayleigh wave needs ~65 ms to cross 10 m at Haeren), up to
-    ``frequency_max_hz`` (200 Hz: the wave pattern, with a sleeper mesh 6x
-    cheaper than the 500 Hz one of the receivers; about 15 s).  The sleepers
+    ``frequency_max_hz`` (200 Hz: the wave pattern, with a coarser sleeper
+    mesh than the 500 Hz one of the receivers).  The sleepers
     act independently here (no coupling through the soil).
 
     Parameters

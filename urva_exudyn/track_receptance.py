@@ -9,8 +9,8 @@ dropped, and the direct receptance at a point x of the rail is
 
 with b the Hermite shape-function vector of the rail at x (a node above a
 sleeper, or mid-span inside an element).  One sparse LU factorisation per
-frequency (about 0.2 ms for an 80-sleeper track): the one loop over frequency
-in the package, because each frequency is a different matrix.
+frequency: the one loop over frequency in the package, because each
+frequency is a different matrix.
 
 Because K, D and M are linear in the support properties, :class:`LinearTrack`
 keeps them as a rail part plus one pattern per support group (railpads,
@@ -51,10 +51,9 @@ __all__ = ["RECEPTANCE_SLEEPERS", "SCALE_NAMES", "LinearTrack", "ABSORBING_END_L
            "plot_receptance"]
 
 #: sleepers used for receptance work when the caller does not choose: a 20-sleeper
-#: track reflects waves from its free rail ends and errs by 20-130 % above 600 Hz
-#: (errors of 20-130 % above 600 Hz with 20 sleepers); 80 sleepers put the ends 28 m away, and the
-#: receptance between 10 and 2000 Hz then agrees with a 160-sleeper track
-#: (tests/test_receptance.py checks it to 2 %).
+#: track reflects waves from its free rail ends and errs by 20-130 % above 600 Hz;
+#: 80 sleepers put the ends 28 m away, and the receptance between 10 and 2000 Hz
+#: then agrees with a 160-sleeper track (the test suite checks it to 2 %).
 RECEPTANCE_SLEEPERS = 80
 
 #: the support groups whose properties enter K, D and M linearly
