@@ -1,8 +1,9 @@
 """The vehicle under a run's conditions, and its own linear model (independent of Exudyn).
 
 The vehicle itself is data (:mod:`urva_exudyn.vehicle_data`: bodies,
-connectors, the resilient tyre, read from TOML); :func:`with_conditions`
-applies a scenario's or measurement's ``[conditions]`` to it.
+connectors, the resilient tyre; read from TOML by :mod:`urva_exudyn.vehicle_file`);
+:func:`with_conditions` applies a scenario's or measurement's ``[conditions]`` to it.
+
 The rigid-rail static loads and the vehicle's own M, K, D matrices are built
 here independently of Exudyn (:func:`vehicle_matrices`), so that the Exudyn
 build (:mod:`urva_exudyn.vehicle_build`) can be checked against them and the
