@@ -20,6 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
+from .files import write_csv, write_json
+from .metrics import indicators
+from .soil import propagate, surface_map
+
 __all__ = ["RunResult", "run", "ground_motion", "RECORD_PERIODS", "check_record_length", "write_run",
            "wave_field_map", "write_wave_field", "write_vtk", "run_case", "text_summary"]
 
@@ -153,7 +158,6 @@ def run(scenario, *, solution_file: str | Path | None = None, progress: bool = F
     SolverError
         If the pass-by's solver fails.
     """
-    from .metrics import indicators
     from .passby import simulate
 
     times = {}
@@ -211,7 +215,6 @@ def ground_motion(scenario, passby, *, soil=None, receivers_xy_m=None, subdivisi
         If the record is too short for the soil stage (:func:`check_record_length`)
         or the soil model's options are not allowed.
     """
-    from .soil import propagate
     check_record_length(passby.time_s, scenario.soil_model.frequency_max_hz)
     if receivers_xy_m is None:
         receivers_xy_m = np.array([[r.x_m, r.y_m] for r in scenario.receivers]).reshape(-1, 2)
@@ -253,7 +256,6 @@ def check_record_length(time_s: np.ndarray, frequency_max_hz: float) -> None:
         on ``soil_model.frequency_max_hz`` when a higher limit below the
         Nyquist frequency would do, else on ``simulation.duration_s``.
     """
-    from .errors import InputError
     duration = float(time_s[-1] - time_s[0])
     needed_s = RECORD_PERIODS / frequency_max_hz
     if duration >= needed_s:
@@ -304,7 +306,6 @@ def write_run(result: RunResult, out_dir: Path, *, plots: bool = True) -> dict:
     dict
         The summary written to ``summary.json`` (:meth:`RunResult.summary`).
     """
-    from .files import write_csv, write_json
     out_dir = Path(out_dir)
     started = time.perf_counter()
     if plots:
@@ -346,7 +347,6 @@ def wave_field_map(result: RunResult, *, half_width_m: float = 10.0, points: int
     urva_exudyn.soil.SurfaceMap
         Vertical surface velocity on the grid, frame by frame (m/s).
     """
-    from .soil import surface_map
     pb = result.passby
     lead = result.scenario.vehicle.leading_contact
     times = pb.phase_times_s(lead.name)

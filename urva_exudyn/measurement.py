@@ -36,6 +36,7 @@ file and, where there is one, the line.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -46,7 +47,7 @@ import numpy as np
 from .csvfile import check_time_axis, read_csv  # noqa: F401 - check_time_axis: diagnosis.align imports it from here
 from .errors import InputError
 from .files import atomic_output_dir, atomic_write_text, write_csv
-from .scenario import Conditions, conditions_from_table
+from .scenario import Conditions, Receiver, conditions_from_table, off_track_problem
 from .tomlio import Table
 from .uff58 import UFF_SUFFIXES, Uff58Channel, read_uff58
 
@@ -610,10 +611,6 @@ def scenario_for_run(scenario, run: Run):
     InputError
         For a sensor on a body the vehicle lacks, or a ground sensor on the track.
     """
-    import dataclasses
-
-    from .scenario import Receiver, off_track_problem
-
     body_names = {b.name for b in scenario.vehicle.bodies}
     receivers = []
     for s in run.sensors:

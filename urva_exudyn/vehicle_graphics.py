@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .track import RAIL_TOP_M
+from .track import RAIL_TOP_M, hermite_shape
 from .vehicle_data import Vehicle
 from .vehicle_build import VehicleHandles
 
@@ -313,7 +313,6 @@ def _add_rail_head_graphics(mbs, track_model, profile, x_range_m, graphics: Pass
     """A strip of the rail-head profile's height x ``graphics.scale`` on the deflected rail head (None: smooth)."""
     import exudyn as exu
     from exudyn.itemInterface import ObjectGround, VObjectGround
-    from .track import hermite_shape
 
     lo, hi = max(x_range_m[0], track_model.node_x_m[0]), min(x_range_m[1], track_model.node_x_m[-1])
     x = np.unique(np.concatenate([np.linspace(lo, hi, int(np.ceil((hi - lo) / 0.005)) + 1),
