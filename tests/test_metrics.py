@@ -7,6 +7,7 @@ from scipy import signal as sps
 
 from urva_exudyn import InputError
 from urva_exudyn import metrics as m
+from urva_exudyn import time_indicators as ti
 
 
 def sine_record(freq_hz, amplitude, duration_s, fs_hz, phase=0.0):
@@ -19,7 +20,7 @@ def sine_record(freq_hz, amplitude, duration_s, fs_hz, phase=0.0):
 def test_kb_f_of_steady_16hz_sine_is_0667_mm_s():
     # DIN 4150-2: 1 mm/s at 16 Hz -> KB = 1/sqrt2 / sqrt(1 + (5.6/16)^2) = 0.667 mm/s.
     t, v = sine_record(16.0, 1e-3, 4.0, 2000.0)
-    kb = m.kb_f(t, v)
+    kb = ti.kb_f(t, v)
     steady = t >= 2.0                       # 16 tau after the start: start-up gone (e^-16)
     kb_f_mean = np.sqrt(np.mean(kb.kb_f[steady] ** 2))
     assert abs(kb_f_mean - 0.667e-3) / 0.667e-3 < 0.005
@@ -35,19 +36,19 @@ def test_kb_f_max_of_sine_follows_the_exponential_ripple():
         gain = 1 / np.sqrt(1 + (5.6 / f) ** 2)
         ripple = 1 / np.sqrt(1 + (2 * 2 * np.pi * f * 0.125) ** 2)
         expected = 2e-3 * gain / np.sqrt(2) * np.sqrt(1 + ripple)
-        assert m.kb_f(t, v).kb_f_max == pytest.approx(expected, rel=2e-3)
+        assert ti.kb_f(t, v).kb_f_max == pytest.approx(expected, rel=2e-3)
 
 
 def test_kb_weighting_magnitude():
     f = np.array([1.0, 5.6, 16.0, 100.0])
-    assert np.abs(m.kb_weighting(f)) == pytest.approx(1 / np.sqrt(1 + (5.6 / f) ** 2), rel=1e-12)
-    assert abs(m.kb_weighting(5.6)) == pytest.approx(1 / np.sqrt(2), rel=1e-12)
+    assert np.abs(ti.kb_weighting(f)) == pytest.approx(1 / np.sqrt(1 + (5.6 / f) ** 2), rel=1e-12)
+    assert abs(ti.kb_weighting(5.6)) == pytest.approx(1 / np.sqrt(2), rel=1e-12)
 
 
 def test_exponential_rms_decays_with_tau():
     # constant input from rest: 1 - y^2 decays as exp(-t/tau) exactly
     t = np.arange(2000) / 1000.0
-    y2 = m.exponential_rms(t, np.ones_like(t), 0.125) ** 2
+    y2 = ti.exponential_rms(t, np.ones_like(t), 0.125) ** 2
     ratio = (1 - y2[600]) / (1 - y2[100])
     assert ratio == pytest.approx(np.exp(-0.5 / 0.125), rel=1e-9)
     assert y2[-1] == pytest.approx(1.0, abs=1e-6)
@@ -77,10 +78,10 @@ def test_frequency_domain_weighting_matches_scipy_lsim(which):
     x *= np.minimum(1.0, t / 1.0)             # ramp in: a smooth start from rest
     if which == "kb":
         num, den = [1.0, 0.0], [1.0, 2 * np.pi * 5.6]
-        ours = m.kb_weighted_velocity(t, x)
+        ours = ti.kb_weighted_velocity(t, x)
     else:
         num, den = _wm_polynomials()
-        ours = m.wm_weighted_acceleration(t, x)
+        ours = ti.wm_weighted_acceleration(t, x)
     _, ref, _ = sps.lsim((num, den), x, t)
     err = np.sqrt(np.mean((ours - ref) ** 2)) / np.sqrt(np.mean(ref ** 2))
     # lsim interpolates the input linearly: relative error <= (pi f dt)^2 / 2 = 4.9e-4 at 40 Hz
@@ -100,7 +101,7 @@ WM_TABLE = {1.0: 0.833, 1.25: 0.907, 1.6: 0.934, 2.0: 0.932, 2.5: 0.910, 3.15: 0
 def test_wm_factors_match_the_iso_2631_2_table():
     bands = m.third_octave_bands(1.0, 80.0)
     published = np.array([WM_TABLE[f] for f in bands.nominal_hz])
-    ours = np.abs(m.wm_weighting(bands.centre_hz))
+    ours = np.abs(ti.wm_weighting(bands.centre_hz))
     # within the rounding of the table (half a unit of its 3rd significant digit) -- far
     # inside ISO 8041's instrument tolerance on the weighting
     half_unit = 0.5 * 10.0 ** (np.floor(np.log10(published)) - 2)
@@ -113,8 +114,8 @@ def test_wm_weighted_sine_has_table_rms_from_acceleration_and_from_velocity():
     v = -amp / (2 * np.pi * f) * np.cos(2 * np.pi * f * t)  # dv/dt = a
     late = t >= 10.0                                        # start-up decays as exp(-3.5 t)
     expected = 0.582 * amp / np.sqrt(2)
-    for aw in (m.wm_weighted_acceleration(t, a),
-               m.wm_weighted_acceleration(t, v, quantity="velocity")):
+    for aw in (ti.wm_weighted_acceleration(t, a),
+               ti.wm_weighted_acceleration(t, v, quantity="velocity")):
         assert np.sqrt(np.mean(aw[late] ** 2)) == pytest.approx(expected, rel=1e-3)
 
 
@@ -211,7 +212,7 @@ def test_running_rms_of_a_sine_matches_the_discrete_sum():
     # mean over m samples of sin^2(w t_j) = 1/2 - Re[e^{2i w t_k}(1 - e^{2i w m dt})/(1 - e^{2i w dt})]/(2m)
     fs, f, amp = 500.0, 3.3, 0.02
     t, x = sine_record(f, amp, 5.0, fs)
-    run = m.running_rms(t, x, 1.0)
+    run = ti.running_rms(t, x, 1.0)
     mm, dt, w = 500, 1 / fs, 2 * np.pi * f
     k = np.arange(t.size - mm + 1)
     geom = np.exp(2j * w * t[k]) * (1 - np.exp(2j * w * mm * dt)) / (1 - np.exp(2j * w * dt))
@@ -221,22 +222,22 @@ def test_running_rms_of_a_sine_matches_the_discrete_sum():
     assert run.maximum == pytest.approx(expected.max(), rel=1e-9)
     # whole periods in the window: exactly A/sqrt2 everywhere
     t, x = sine_record(4.0, amp, 3.0, fs)
-    assert m.running_rms(t, x, 1.0).rms == pytest.approx(amp / np.sqrt(2), rel=1e-9)
+    assert ti.running_rms(t, x, 1.0).rms == pytest.approx(amp / np.sqrt(2), rel=1e-9)
 
 
 def test_vdv_of_a_sine():
     # integral of A^4 sin^4 over whole periods = 3 A^4 T / 8
     amp, T = 0.5, 8.0
     t, a = sine_record(10.0, amp, T, 1000.0)
-    assert m.vibration_dose_value(t, a) == pytest.approx(amp * (3 * T / 8) ** 0.25, rel=1e-12)
+    assert ti.vibration_dose_value(t, a) == pytest.approx(amp * (3 * T / 8) ** 0.25, rel=1e-12)
 
 
 def test_ppv_of_a_known_signal():
     t = np.arange(1000) / 1000.0
     v = 1e-3 * np.exp(-t) * np.sin(2 * np.pi * 5 * t)
     v[321] = -3.2e-3                               # the peak is negative
-    assert m.peak_particle_velocity(v) == 3.2e-3
-    both = m.peak_particle_velocity(np.vstack([v, 0.5 * v]))
+    assert ti.peak_particle_velocity(v) == 3.2e-3
+    both = ti.peak_particle_velocity(np.vstack([v, 0.5 * v]))
     assert both.tolist() == [3.2e-3, 1.6e-3]
 
 
@@ -268,7 +269,7 @@ def test_indicators_of_a_sine_and_of_channels():
     kb_mean = 1 / np.sqrt(2) / np.sqrt(1 + (5.6 / 16) ** 2)          # 0.6674 mm/s
     assert one["kb_f_max"] == pytest.approx(kb_mean * np.sqrt(1 + ripple), rel=1e-3)
     acc = 1e-3 * 2 * np.pi * 16                      # acceleration amplitude by hand
-    wm16 = abs(m.wm_weighting(16.0))
+    wm16 = abs(ti.wm_weighting(16.0))
     assert one["wm_weighted_acc_rms_max_m_s2"] == pytest.approx(wm16 * acc / np.sqrt(2), rel=1e-4)
     # VDV = |Wm| a (3/8 int env^4 dt)^(1/4), slowly-varying-envelope approximation (the
     # ramp's env' sin term, 1/16 of the amplitude during 1 s, changes it by < 1e-3)
@@ -304,8 +305,8 @@ def test_bad_input_names_the_argument():
     with pytest.raises(InputError, match="velocity_m_s.*2000 samples"):
         m.indicators(t, v[:-1])
     with pytest.raises(InputError, match="time_s.*increase strictly"):
-        m.running_rms(t[::-1], v)
+        ti.running_rms(t[::-1], v)
     with pytest.raises(InputError, match="f_max_hz.*Nyquist"):
         m.third_octave_spectrum(t[::4], v[::4])      # fs 250 Hz: the 250 Hz band is above Nyquist
     with pytest.raises(InputError, match="quantity"):
-        m.wm_weighted_acceleration(t, v, quantity="displacement")
+        ti.wm_weighted_acceleration(t, v, quantity="displacement")
