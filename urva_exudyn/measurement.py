@@ -464,6 +464,7 @@ def read_uff(path: str | Path, *, base_conditions: Conditions | None = None) -> 
     source = str(path)
     record = read_uff58(path)
     names = [c.name for c in record.channels]
+    units = [_uff_unit(c, record.length_factor, source) for c in record.channels]
     sidecar = _uff_sidecar(path)
     base = base_conditions or Conditions()
     placements: dict[str, Sensor] = {}
@@ -479,9 +480,8 @@ def read_uff(path: str | Path, *, base_conditions: Conditions | None = None) -> 
     else:
         conditions = base
     sensors, signals = [], {}
-    for channel in record.channels:
+    for channel, (unit, factor) in zip(record.channels, units):
         name, line = channel.name, channel.line
-        unit, factor = _uff_unit(channel, record.length_factor, source)
         place = placements.get(name)
         if place is not None:
             sensor = Sensor(name, channel.quantity, unit, place.body, place.x_m, place.y_m, place.source,
