@@ -4,8 +4,9 @@ Small pure numpy/scipy functions over uniformly sampled records; signals may
 be 1D (one channel) or N-D with time along the **last** axis (e.g. channels x
 time), and every function is vectorised over the leading axes.  SI units in
 and out unless a name says otherwise; every record is checked by
-:mod:`urva_exudyn.record_checks`.  One-third-octave bands, levels and the summary of a
-ground channel (:func:`urva_exudyn.metrics.indicators`) are in :mod:`urva_exudyn.metrics`.
+:mod:`urva_exudyn.record_checks`.  One-third-octave bands, levels and the
+summary of a ground channel (:func:`urva_exudyn.metrics.indicators`) are in
+:mod:`urva_exudyn.metrics`.
 
 Standards and formulas
 ----------------------
@@ -50,8 +51,8 @@ from .record_checks import record_on_axis, uniform_time_axis, window_samples
 
 __all__ = [
     "KB_F0_HZ", "KB_TAU_S", "WM_F1_HZ", "WM_F2_HZ", "WM_Q1", "WM_Q2", "WM_F3_HZ", "WM_F4_HZ", "WM_Q4",
-    "RunningRms", "KbF", "running_mean_square", "peak_particle_velocity", "running_rms", "exponential_rms", "vibration_dose_value",
-    "kb_weighting", "wm_weighting", "kb_weighted_velocity", "kb_f", "wm_weighted_acceleration",
+    "RunningRms", "KbF", "running_mean_square", "peak_particle_velocity", "running_rms", "exponential_rms",
+    "vibration_dose_value", "kb_weighting", "wm_weighting", "kb_weighted_velocity", "kb_f", "wm_weighted_acceleration",
 ]
 
 #: DIN 4150-2 KB weighting corner frequency (Hz) and "Fast" time constant (s).
