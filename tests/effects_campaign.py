@@ -95,7 +95,7 @@ __all__ = ["MODEL_OVERRIDES", "TWO_RUNS", "model_scenario", "sensors_for", "writ
 def with_second_vehicle(vehicle, spacing_m: float, suffix: str = "_2"):
     """The vehicle followed by a copy of itself ``spacing_m`` behind (an independent second wheel group)."""
     import dataclasses
-    from urva_exudyn.vehicle import Vehicle
+    from urva_exudyn.vehicle_data import Vehicle
     bodies = list(vehicle.bodies) + [dataclasses.replace(b, name=b.name + suffix, x_m=b.x_m - spacing_m)
                                      for b in vehicle.bodies]
     connectors = list(vehicle.connectors) + [

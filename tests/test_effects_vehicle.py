@@ -28,7 +28,7 @@ def test_every_effect_says_what_it_cannot_be_told_apart_from_and_what_separates_
 
 
 def test_wheel_groups_of_the_example_tram_are_its_three_bogies_9_m_apart():
-    from urva_exudyn.vehicle import load_vehicle
+    from urva_exudyn.vehicle_file import load_vehicle
     from urva_exudyn.scenario import load_scenario
     tram = load_vehicle(load_scenario(None).vehicle.source.replace("t2000_bogie", "t2000_tram"))
     groups = wheel_groups(tram)
@@ -144,7 +144,7 @@ def test_with_a_whole_tram_as_the_vehicle_a_second_unit_starts_the_fit():
     from types import SimpleNamespace as NS
     from urva_exudyn.diagnosis.effects import OtherWheels
     from urva_exudyn.scenario import load_scenario
-    from urva_exudyn.vehicle import load_vehicle
+    from urva_exudyn.vehicle_file import load_vehicle
     tram = load_vehicle(load_scenario(None).vehicle.source.replace("t2000_bogie", "t2000_tram"))
     rate = 2000.0
     t = np.arange(4000) / rate
