@@ -4,7 +4,11 @@
 (:mod:`urva_exudyn.vehicle`) and the Hertz contact (:mod:`urva_exudyn.contact`)
 in one Exudyn system, solves the static equilibrium of the vehicle on the
 track, then integrates in time with the implicit generalized-alpha solver and
-returns a :class:`PassBy` record.
+returns a :class:`PassBy` record.  The plan without Exudyn (settings,
+geometry, time segments, window chunks) is :mod:`urva_exudyn.passby_plan`,
+the record :mod:`urva_exudyn.passby_record`; both are re-exported here.  With
+``simulation.track_window_m`` the track travels with the vehicle (see
+:func:`simulate`).
 
 Geometry of a pass-by (x along the track, m):
 
@@ -27,14 +31,29 @@ import contextlib
 import dataclasses
 import math
 import time
+from types import SimpleNamespace
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, SolverError
-from .tomlio import Table
-from .track import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, GRAVITY_M_S2, Track
+from .passby_plan import (PassByGeometry, PassBySettings, bounded_segments, centre_path_table,
+                          contact_lost_in_coarse_steps, lay_track_around, output_grid, passby_settings_from_table,
+                          plan_of_scenario, plan_passby, segment_steps, time_segments, track_model_note)
+from .passby_window import chunk_segments, unloaded_sleeper, window_chunks, window_end_loads, window_track
+from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
+                            uniform_samples)
+from .track import GRAVITY_M_S2, Track
+
+#: the former private name (tests of the fault handling call it)
+_contact_lost_in_coarse_steps = contact_lost_in_coarse_steps
+
+__all__ = [  # the solve, and (re-exported) its plan and record
+    "dynamic_settings", "PassByModel", "build_passby", "simulate", "solve_static", "SOFT_SUPPORT_DEFLECTION_M",
+    "PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
+    "time_segments", "PassBy", "RailHistory", "WheelRecord",
+]
 
 
 def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: float = 0.8,
@@ -53,6 +72,32 @@ def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: 
       1e-5 (relative) and saves 45 % of the residual evaluations;
     * the sparse linear solver; sensors recorded at every step (the default
       write period of 0.01 s misses an impact).
+
+    Parameters
+    ----------
+    end_time_s, time_step_s : float
+        End of the solve and its fixed step, in s.
+    spectral_radius : float
+        Generalized-alpha spectral radius at infinite frequency (0-1).
+    newton_absolute_tolerance : float
+        Newton's absolute residual tolerance, in N.
+    record_every_step : bool
+        Sensors written at every step (else every 0.01 s).
+    solution_file : str, optional
+        Binary Exudyn solution file to write.
+    solution_period_s : float, optional
+        Its write period, in s (None: every step).
+    verbose : int
+        Exudyn's verbose mode.
+    start_time_s : float
+        Start of the solve, in s.
+    append_solution : bool
+        Append to the solution file (no header).
+
+    Returns
+    -------
+    exudyn.SimulationSettings
+        Whole steps of exactly ``time_step_s`` from ``start_time_s``.
     """
     import exudyn as exu
     settings = exu.SimulationSettings()
@@ -83,228 +128,56 @@ def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: 
 
 
 # ---------------------------------------------------------------------------
-# Settings of a pass-by ([simulation] table of a scenario)
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class PassBySettings:
-    """How a pass-by is simulated (the scenario's ``[simulation]`` table)."""
-
-    time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
-    coarse_time_step_s: float | None = 1e-4  # away from the impacts (None: time_step_s throughout)
-    fine_before_s: float = 0.002           # fine steps from this long before each wheel's encounter ...
-    fine_after_s: float = 0.02             # ... to this long after its departure
-    spectral_radius: float = 0.8
-    settle_distance_m: float = 1.0         # travel before the leading wheel meets the step
-    decay_time_s: float = 0.1              # record after the trailing wheel has left the step
-    end_margin_m: float = 2.16             # wheels stay 3 sleeper bays away from the rail ends
-    track_layout: str = "auto"             # "auto": sleepers laid around the step; "as_given"
-    duration_s: float | None = None        # fixed record length instead of the geometry's
-    hertz: str = "linearised"              # "linearised": k_Hz at the static load; "radii": Hertz theory
-    hertz_stiffness_n_per_m: float = 1e9   # appendix, k_Hz
-    rail_crown_radius_m: float = 0.3       # for hertz = "radii"
-    path_resolution_m: float = 1e-5        # wheel-centre path table spacing
-    solution_period_s: float = 5e-4        # Exudyn solution file and rail history: one frame every ... s
-    view_deflection_scale: float = 100.0   # viewer and VTK export: vertical displacements drawn x this
-    loss_factor_frequency_hz: float = DEFAULT_LOSS_FACTOR_FREQUENCY_HZ  # loss factors -> viscous dampers here
-
-
-def passby_settings_from_table(table: Table) -> PassBySettings:
-    d = PassBySettings()
-    duration = table.raw("duration_s", None)
-    coarse = table.raw("coarse_time_step_s", d.coarse_time_step_s)
-    settings = PassBySettings(
-        time_step_s=table.positive("time_step_s", d.time_step_s),
-        coarse_time_step_s=None if coarse is None or coarse == 0 else table.positive("coarse_time_step_s", coarse),
-        fine_before_s=table.nonnegative("fine_before_s", d.fine_before_s),
-        fine_after_s=table.nonnegative("fine_after_s", d.fine_after_s),
-        spectral_radius=table.number("spectral_radius", d.spectral_radius, minimum=0.0, maximum=1.0),
-        settle_distance_m=table.nonnegative("settle_distance_m", d.settle_distance_m),
-        decay_time_s=table.nonnegative("decay_time_s", d.decay_time_s),
-        end_margin_m=table.nonnegative("end_margin_m", d.end_margin_m),
-        track_layout=table.string("track_layout", d.track_layout, choices=("auto", "as_given")),
-        duration_s=None if duration is None else table.positive("duration_s"),
-        hertz=table.string("hertz", d.hertz, choices=("linearised", "radii")),
-        hertz_stiffness_n_per_m=table.positive("hertz_stiffness_n_per_m", d.hertz_stiffness_n_per_m),
-        rail_crown_radius_m=table.positive("rail_crown_radius_m", d.rail_crown_radius_m),
-        path_resolution_m=table.positive("path_resolution_m", d.path_resolution_m),
-        solution_period_s=table.positive("solution_period_s", d.solution_period_s),
-        view_deflection_scale=table.positive("view_deflection_scale", d.view_deflection_scale),
-        loss_factor_frequency_hz=table.positive("loss_factor_frequency_hz", d.loss_factor_frequency_hz),
-    )
-    table.finish()
-    return settings
-
-
-# ---------------------------------------------------------------------------
-# The record
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class WheelRecord:
-    """Contact history of one wheel."""
-
-    name: str
-    x_start_m: float
-    hertz_constant: float
-    static_load_n: float
-    force_n: np.ndarray
-    penetration_m: np.ndarray
-    rail_deflection_m: np.ndarray
-
-    @property
-    def in_contact(self) -> np.ndarray:
-        return self.penetration_m > 0
-
-
-@dataclass(frozen=True)
-class RailHistory:
-    """Vertical deflection of every rail node, one frame every ``simulation.solution_period_s``.
-
-    ``deflection_m[k, i]`` is the displacement (m, up positive, gravity
-    included) of the node at ``node_x_m[i]`` at ``time_s[k]``, ``slope[k, i]``
-    the rail's slope there (the element's cubic Hermite shape in between,
-    :func:`urva_exudyn.track.hermite_shape`); frame 0 is the
-    static equilibrium.  The frames are the ends of the first time steps at or
-    after each multiple of the period, so their times are those of the
-    solution file.
-    """
-
-    time_s: np.ndarray        # (n_frames,)
-    node_x_m: np.ndarray      # (n_nodes,)
-    deflection_m: np.ndarray  # (n_frames, n_nodes)
-    slope: np.ndarray         # (n_frames, n_nodes): dy/dx, for the Hermite shape between the nodes
-
-
-@dataclass(frozen=True)
-class PassBy:
-    """Everything a pass-by produced (SI units, vertical up, accelerations dynamic)."""
-
-    time_s: np.ndarray
-    speed_m_s: float
-    bodies: dict                 # name -> vehicle.BodySignals
-    wheels: tuple[WheelRecord, ...]
-    sleeper_x_m: np.ndarray
-    sleeper_force_n: np.ndarray  # (n_sleepers, n_t): force on the ground, positive downward
-    track: Track
-    static_wheel_loads_n: dict
-    static_ballast_force_n: float
-    weight_n: float              # vehicle + rail + sleepers
-    step_position_m: float
-    phases_m: np.ndarray | None  # the step's four contact phases (wheel-centre x), if a step
-    hertz_source: str
-    time_step_s: float
-    cpu_time_s: float
-    solution_file: str | None = None
-    info: dict = field(default_factory=dict)
-    rail: RailHistory | None = None   # rail node deflections at the solution period
-
-    def wheel(self, name: str) -> WheelRecord:
-        for w in self.wheels:
-            if w.name == name:
-                return w
-        raise KeyError(f"no contact wheel {name!r} (have {', '.join(w.name for w in self.wheels)})")
-
-    def phase_times_s(self, wheel: str) -> np.ndarray | None:
-        """Times at which ``wheel`` reaches the four contact phases of the step."""
-        if self.phases_m is None or self.speed_m_s <= 0:
-            return None
-        return (self.phases_m - self.wheel(wheel).x_start_m) / self.speed_m_s
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """signals.csv columns: time, every body's acceleration/velocity/displacement, contact forces."""
-        out = {"time_s": self.time_s}
-        for name, signals in self.bodies.items():
-            out[f"{name}_acc_m_s2"] = signals.acceleration_m_s2
-            out[f"{name}_vel_m_s"] = signals.velocity_m_s
-            out[f"{name}_disp_m"] = signals.displacement_m
-        for w in self.wheels:
-            out[f"contact_force_{w.name}_n"] = w.force_n
-            out[f"rail_deflection_{w.name}_m"] = w.rail_deflection_m
-        return out
-
-
-# ---------------------------------------------------------------------------
-# Geometry of the pass-by
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class PassByGeometry:
-    x_reference_start_m: float   # vehicle reference point at t = 0
-    end_time_s: float
-    track: Track
-    contact_duration_s: float | None
-
-
-def plan_passby(track: Track, wheel_offsets_m: list[float], speed_m_s: float, step_position_m: float,
-                step_reach_m: tuple[float, float], settings: PassBySettings) -> PassByGeometry:
-    """Where the vehicle starts, how long the record is, and on which sleepers.
-
-    ``step_reach_m`` = (encounter offset before the step, departure offset after it)
-    of the wheel-centre path, e.g. (sqrt(2Rh), l + sqrt(2Rh)) for a step.
-    """
-    lead, trail = max(wheel_offsets_m), min(wheel_offsets_m)
-    first_contact = step_position_m - step_reach_m[0]
-    last_contact = step_position_m + step_reach_m[1]
-    x_start = first_contact - settings.settle_distance_m - lead
-    if settings.duration_s is not None:
-        end_time = settings.duration_s
-    elif speed_m_s > 0:
-        end_time = (last_contact - (x_start + trail)) / speed_m_s + settings.decay_time_s
-    else:
-        end_time = settings.decay_time_s
-    x_end = x_start + speed_m_s * end_time
-    needed_from = x_start + trail - settings.end_margin_m
-    needed_to = x_end + lead + settings.end_margin_m
-    on_grid = np.allclose(track.positions_m / track.nominal_spacing_m,
-                          np.round(track.positions_m / track.nominal_spacing_m), atol=1e-6)
-    if settings.track_layout == "auto" and on_grid:
-        track = lay_track_around(track, needed_from, needed_to)
-    elif not track.rail_start_m <= step_position_m <= track.rail_end_m:
-        raise InputError(
-            f"lies off the track, which is too short to reach it: the rail runs from {track.rail_start_m:.2f} to "
-            f"{track.rail_end_m:.2f} m and the track is used as given (simulation.track_layout = \"as_given\", or "
-            "sleepers off the grid); put the step on the rail, add sleepers up to it, or set "
-            "simulation.track_layout = \"auto\" to lay sleepers around it",
-            field="conditions.step_position_m", value=step_position_m)
-    elif track.rail_start_m > needed_from + 1e-9 or track.rail_end_m < needed_to - 1e-9:
-        raise InputError(
-            f"the track ({track.rail_start_m:.2f} to {track.rail_end_m:.2f} m) is too short for this pass-by: "
-            f"the wheels run from {x_start + trail:.2f} to {x_end + lead:.2f} m and need "
-            f"{settings.end_margin_m:.2f} m to each rail end ({needed_from:.2f} to {needed_to:.2f} m); "
-            "add sleepers, set simulation.track_layout = \"auto\", or shorten simulation.settle_distance_m / "
-            "decay_time_s", field="simulation.track_layout", value="as_given")
-    duration = None
-    if speed_m_s > 0 and (step_reach_m[0] + step_reach_m[1]) > 0:
-        duration = (step_reach_m[0] + step_reach_m[1]) / speed_m_s
-    return PassByGeometry(x_reference_start_m=x_start, end_time_s=end_time, track=track,
-                          contact_duration_s=duration)
-
-
-def lay_track_around(track: Track, x_from: float, x_to: float) -> Track:
-    """Sleepers on the track's grid (whole multiples of the spacing) covering [x_from, x_to].
-
-    A sleeper of the given track at a grid position keeps its properties
-    (per-sleeper overrides stay where they were); new sleepers get the
-    track's default support properties.
-    """
-    spacing = track.nominal_spacing_m
-    first = math.floor((x_from + track.end_overhang_m) / spacing)
-    last = math.ceil((x_to - track.end_overhang_m) / spacing)
-    given = {round(s.position_m / spacing): s for s in track.supports
-             if abs(s.position_m / spacing - round(s.position_m / spacing)) < 1e-6}
-    default = track.default_support or track.supports[0]
-    supports = tuple(dataclasses.replace(given.get(k, default), position_m=k * spacing) for k in range(first, last + 1))
-    return dataclasses.replace(track, supports=supports)
-
-
-# ---------------------------------------------------------------------------
 # The simulation
 # ---------------------------------------------------------------------------
 
 @dataclass
 class PassByModel:
-    """An assembled pass-by model: the Exudyn system and the handles to read it (internal)."""
+    """An assembled pass-by model: the Exudyn system and the handles to read it (internal).
+
+    Attributes
+    ----------
+    system_container, mbs : exudyn.SystemContainer, exudyn.MainSystem
+        The Exudyn system.
+    contact : urva_exudyn.contact.MovingContact
+        The contact's user functions.
+    track_model : urva_exudyn.track.TrackModel
+        The track built (a window of the full track, or all of it).
+    vehicle : urva_exudyn.vehicle.Vehicle
+        The vehicle with the scenario's conditions.
+    handles : urva_exudyn.vehicle_build.VehicleHandles
+        The vehicle's Exudyn items.
+    geometry : PassByGeometry
+        The pass-by's geometry (its track: the one built).
+    settings : PassBySettings
+        The settings.
+    rigid_static : urva_exudyn.vehicle.StaticSolution
+        The vehicle's static solution on rigid supports (wheel loads in N).
+    hertz : dict
+        Wheel name -> C_H, in N/m^1.5.
+    hertz_source : str
+        How C_H was chosen.
+    phases_m : numpy.ndarray or None
+        The step's four contact phases (wheel-centre x, m).
+    ballast_sensors : list
+        Per support, the sensor of its ballast force (None for a missing one).
+    body_sensors : dict
+        The vehicle's sensors.
+    speed_m_s : float
+        Vehicle speed, in m/s.
+    step_position_m : float
+        The step's x, in m.
+    localised : bool
+        Fine steps are needed only around known irregularities.
+    graphics : object
+        The drawing of bodies and rail head (None in a window's chunk).
+    full_track : Track or None
+        The whole pass-by's track.
+    end_loads : dict
+        Window: rail end node x (m) -> (force in N, moment in N m) of the rail beyond.
+    path_cpu_s : float
+        CPU s spent tabulating the wheel-centre paths.
+    """
 
     system_container: object
     mbs: object
@@ -324,35 +197,56 @@ class PassByModel:
     step_position_m: float
     localised: bool = True   # the excitation is the step alone: fine steps are needed only around it
     graphics: object = None  # vehicle_build.PassByGraphics: the drawing of bodies and rail head
+    full_track: Track | None = None  # the whole pass-by's track (geometry.track is a window of it, or it)
+    end_loads: dict = field(default_factory=dict)  # window: rail end node x -> (force, moment) of the rail beyond
+    path_cpu_s: float = 0.0  # CPU s spent tabulating the wheel-centre paths of this model
 
 
 def build_passby(scenario, *, settings: PassBySettings | None = None, profile=None,
-                 wheel_geometry: dict | None = None) -> PassByModel:
-    """Assemble track, vehicle and contact of ``scenario`` in a new Exudyn system (no solve)."""
-    from .wheel import CircularWheel, step_contact_phases, tabulate_centre_path
-    from .contact import ContactWheel, MovingContact, hertz_constant_from_linear_stiffness, hertz_constant_from_radii
+                 wheel_geometry: dict | None = None, window: tuple | None = None) -> PassByModel:
+    """Assemble track, vehicle and contact of ``scenario`` in a new Exudyn system (no solve).
+
+    Parameters
+    ----------
+    scenario : urva_exudyn.scenario.Scenario
+        The pass-by.
+    settings : PassBySettings, optional
+        Replaces ``scenario.simulation``.
+    profile : RailProfile, optional
+        Replaces the scenario's rail-head geometry.
+    wheel_geometry : dict, optional
+        Contact-body name -> wheel object for non-circular wheels.
+    window : tuple, optional
+        (track, start time in s, end time in s): build only this part of the
+        full track (a track window, :func:`urva_exudyn.passby_plan.window_chunks`),
+        with contact objects and wheel-centre paths for the wheels' travel
+        between the two times.  None: the full track and record.
+
+    Returns
+    -------
+    PassByModel
+        The assembled model.
+    """
+    from .wheel import CircularWheel
+    from .contact import (ContactWheel, MovingContact, add_contact_elements, hertz_constant_from_linear_stiffness,
+                          hertz_constant_from_radii)
     from .track import build_track, new_system
-    from .vehicle import static_solution, with_conditions
+    from .vehicle import static_solution
     from .vehicle_build import add_body_sensors, build_vehicle
     from .vehicle_graphics import add_passby_graphics
 
     settings = settings or scenario.simulation
     c = scenario.conditions
-    vehicle = with_conditions(scenario.vehicle, tyre_stiffness_n_per_m=c.tyre_stiffness_n_per_m,
-                              wheel_radius_m=c.wheel_radius_m) if scenario.vehicle.tyre is not None else \
-        with_conditions(scenario.vehicle, wheel_radius_m=c.wheel_radius_m)
-    localised = profile is None and not scenario.irregularities and not wheel_geometry
+    geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
     if profile is None:
         profile = scenario.rail_profile()
     contacts = vehicle.contact_bodies
     offsets = [b.x_m for b in contacts]
-    radius = max(b.wheel_radius_m or c.wheel_radius_m for b in contacts)
-    phases = None
-    if c.step_height_m > 0 and c.step_length_m > 0:
-        phases = step_contact_phases(radius, c.step_height_m, c.step_length_m, c.step_position_m).as_array()
-    reach = (0.0, 0.0) if phases is None else (c.step_position_m - phases[0], phases[3] - c.step_position_m)
-    geometry = plan_passby(scenario.track, offsets, c.speed_m_s, c.step_position_m, reach, settings)
-    _check_time_step(settings.time_step_s, geometry.contact_duration_s)
+    full_track = geometry.track
+    t_from, t_to = 0.0, geometry.end_time_s
+    if window is not None:
+        window_track_, t_from, t_to, end_loads = window
+        geometry = dataclasses.replace(geometry, track=window_track_)
     track = geometry.track
     gravity = GRAVITY_M_S2
 
@@ -370,94 +264,153 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
                     f"Hertz theory from the wheel radius and a rail crown radius of {settings.rail_crown_radius_m} m")
 
     import exudyn as exu
-    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate, SensorObject
+    from exudyn.itemInterface import SensorObject
     container, mbs = new_system()
     model = build_track(mbs, track, gravity_m_s2=gravity, loss_factor_frequency_hz=settings.loss_factor_frequency_hz)
+    if window is None:
+        end_loads = {}
+    _add_end_loads(mbs, model, end_loads)
     handles = build_vehicle(mbs, vehicle, gravity=gravity)
-    wheel_loads = {h.body: mbs.AddLoad(LoadCoordinate(markerNumber=h.marker_vertical, load=0.0))
-                   for h in handles.contacts}
     x_min = geometry.x_reference_start_m + min(offsets) - 1.0
     x_max = geometry.x_reference_start_m + max(offsets) + c.speed_m_s * geometry.end_time_s + 1.0
-    rail_loads = {(node, coordinate): mbs.AddLoad(LoadCoordinate(markerNumber=mbs.AddMarker(
-        MarkerNodeCoordinate(nodeNumber=node, coordinate=coordinate)), load=0.0))
-        for node, coordinate in model.contact_coordinates(x_min, x_max)}
+    travel = {h.body: (geometry.x_reference_start_m + h.x_m + c.speed_m_s * t_from,
+                       geometry.x_reference_start_m + h.x_m + c.speed_m_s * t_to) for h in handles.contacts}
+    contact_elements = {h.body: add_contact_elements(mbs, model, h.node, h.vertical_coordinate,
+                                                     travel[h.body][0] - 0.01, travel[h.body][1] + 0.01)
+                        for h in handles.contacts}
     ballast_sensors = [mbs.AddSensor(SensorObject(objectNumber=b, storeInternal=True, writeToFile=False,
                                                   outputVariableType=exu.OutputVariableType.Force))
                        if b is not None else None for b in model.ballast_connectors]
     body_sensors = add_body_sensors(mbs, handles)
-    graphics = add_passby_graphics(mbs, handles, vehicle, model, profile, x_start_m=geometry.x_reference_start_m,
-                                   speed_m_s=c.speed_m_s, wheel_radius_m=c.wheel_radius_m, x_range_m=(x_min, x_max))
+    graphics = None if window is not None else add_passby_graphics(   # a window's chunks are never drawn
+        mbs, handles, vehicle, model, profile, x_start_m=geometry.x_reference_start_m, speed_m_s=c.speed_m_s,
+        wheel_radius_m=c.wheel_radius_m, x_range_m=(x_min, x_max))
     mbs.Assemble()
     model.read_indices(mbs)
     indices = handles.coordinate_indices(mbs)
 
-    wheels = []
+    wheels, path_cpu_s = [], 0.0
     for body in contacts:
         wheel_shape = (wheel_geometry or {}).get(body.name) or CircularWheel(body.wheel_radius_m or c.wheel_radius_m)
         x0 = geometry.x_reference_start_m + body.x_m
-        x1 = x0 + c.speed_m_s * geometry.end_time_s
-        table = tabulate_centre_path(profile, wheel_shape, x0 - 0.01, x1 + 0.01, settings.path_resolution_m)
+        tabulating = time.process_time()
+        table = centre_path_table(profile, wheel_shape, x0, x0 + c.speed_m_s * geometry.end_time_s,
+                                   travel[body.name], settings.path_resolution_m)
+        path_cpu_s += time.process_time() - tabulating
         wheels.append(ContactWheel(name=body.name, vertical_index=indices[body.name].vertical, x_start_m=x0,
-                                   hertz_constant=hertz[body.name], centre_path=table, load=wheel_loads[body.name]))
-    loads_by_index = {mbs.GetNodeODE2Index(node) + coordinate: load for (node, coordinate), load in rail_loads.items()}
-    contact = MovingContact(wheels, c.speed_m_s, model, loads_by_index, mbs.systemData.ODE2Size())
+                                   hertz_constant=hertz[body.name], centre_path=table,
+                                   elements=contact_elements[body.name]))
+    contact = MovingContact(wheels, c.speed_m_s, model, mbs.systemData.ODE2Size())
     mbs.SetPreNewtonResidualUserFunction(contact.pre_newton)
     mbs.SetSystemJacobianUserFunction(contact.jacobian)
     return PassByModel(system_container=container, mbs=mbs, contact=contact, track_model=model, vehicle=vehicle,
                        handles=handles, geometry=geometry, settings=settings, rigid_static=rigid, hertz=hertz,
                        hertz_source=hertz_source, phases_m=phases, ballast_sensors=ballast_sensors,
                        body_sensors=body_sensors, speed_m_s=c.speed_m_s, step_position_m=c.step_position_m,
-                       localised=localised, graphics=graphics)
+                       localised=localised, graphics=graphics, full_track=full_track, end_loads=end_loads,
+                       path_cpu_s=path_cpu_s)
 
 
 def simulate(scenario, *, settings: PassBySettings | None = None, solution_file: str | Path | None = None,
              profile=None, wheel_geometry: dict | None = None, progress: bool = False) -> PassBy:
-    """Simulate the pass-by of ``scenario`` (a :class:`urva_exudyn.scenario.Scenario`).
+    """Simulate the pass-by of ``scenario`` (paper sections 2.1 and 4).
 
-    ``profile`` (a rail profile of :mod:`urva_exudyn.rail_profile`) replaces the
-    scenario's rail-head geometry; ``wheel_geometry`` maps contact-body names to
-    wheel objects (e.g. a ``FlattedWheel``) for non-circular wheels.
+    Static equilibrium first (:func:`solve_static`), then generalized-alpha in
+    the time segments of :func:`urva_exudyn.passby_plan.time_segments`.  With
+    ``simulation.track_window_m`` set, the track travels with the vehicle
+    (:func:`urva_exudyn.passby_plan.window_chunks`): the record is solved in
+    chunks, each on the sleepers from ``track_window_m`` behind the trailing
+    wheel to ``track_window_m`` beyond the leading one, the state handed over
+    from chunk to chunk; a sleeper leaves the window only when its dynamic
+    ballast force has decayed below ``track_retire_load_fraction`` of the
+    smallest static wheel load, and the sleepers outside the window are at the
+    unloaded static state of the full track (their force histories are kept
+    for the soil).
+
+    Parameters
+    ----------
+    scenario : urva_exudyn.scenario.Scenario
+        The pass-by to simulate.
+    settings : PassBySettings, optional
+        Replaces ``scenario.simulation``.
+    solution_file : str or Path, optional
+        Exudyn solution file to write (not written with a track window: the
+        system changes from chunk to chunk; ``info["solution_file"]`` says so).
+    profile : RailProfile, optional
+        Replaces the scenario's rail-head geometry (:mod:`urva_exudyn.rail_profile`).
+    wheel_geometry : dict, optional
+        Contact-body name -> wheel object (e.g. a ``FlattedWheel``) for non-circular wheels.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    PassBy
+        The record on the fine time grid (SI units).
+
+    Raises
+    ------
+    InputError
+        When the scenario cannot be simulated as set (time step, track too short).
+    SolverError
+        When the static or the dynamic solve does not converge.
     """
-    pm = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry)
-    mbs, contact, model, track = pm.mbs, pm.contact, pm.track_model, pm.geometry.track
-    settings = pm.settings
+    import exudyn as exu
+    settings = settings or scenario.simulation
+    geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
+    full_track = geometry.track
+    wheel_x = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
+    speed = scenario.conditions.speed_m_s
+    planned = SimpleNamespace(settings=settings, geometry=geometry, phases_m=phases, speed_m_s=speed,
+                              localised=localised, contact=SimpleNamespace(
+                                  wheels=[SimpleNamespace(x_start_m=x) for x in wheel_x]))   # what time_segments reads
+    fine = [(t0, t1) for t0, t1, h in time_segments(planned) if h <= settings.time_step_s * (1 + 1e-9)]
+    chunks = window_chunks(geometry, wheel_x, speed, settings, fine)
+    windowed = chunks is not None
+    unloaded = _unloaded_track_state(full_track) if windowed else None
+    first_window = None if not windowed else (chunks[0].track, chunks[0].start_s, chunks[0].end_s,
+                                              window_end_loads(chunks[0].track, unloaded))
+    pm = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
+                      window=first_window)
     started = time.process_time()
     solve_static(pm)
+    contact = pm.contact
     wheels = contact.wheels
     static_loads = {w.name: f for w, f in zip(wheels, contact.force)}
-    static_ballast = sum(_connector_force(mbs, b) for b in model.ballast_connectors if b is not None)
 
     segments = time_segments(pm)
+    solved = segments if settings.output_rate_hz is None else bounded_segments(segments)
+    pieces_of = chunk_segments(solved, chunks) if windowed else [solved]
     n_fine = max(1, int(math.ceil(pm.geometry.end_time_s / settings.time_step_s - 1e-9)))
-    bar = _progress(sum(_steps(seg) for seg in segments), progress)
-    contact_t, contact_values = [0.0], [[list(contact.force), list(contact.penetration), list(contact.rail_deflection)]]
-    rail_frames = _RailSampler(mbs, model.rail_vertical_index, model.rail_slope_index, settings.solution_period_s,
-                               settings.time_step_s)
-
-    def post_step(mbs_, t):
-        contact_t.append(t)
-        contact_values.append([list(contact.force), list(contact.penetration), list(contact.rail_deflection)])
-        rail_frames.sample(t)
-        if bar is not None and len(contact_t) % 500 == 0:
-            bar.update(500)
-        return True
-
-    mbs.SetPostStepUserFunction(post_step)
-    import exudyn as exu
-    pieces = []
+    bar = _progress(sum(segment_steps(seg) for seg in segments), progress)
+    recording = _Recording(pm, full_track, unloaded, settings, bar,
+                           output_grid=output_grid(settings, pm.geometry.end_time_s))
+    if windowed:
+        solution_file = None
     # one binary solution file per segment, joined at the end (Exudyn 1.13.6 overwrites a binary file on append)
-    parts = [None] * len(segments) if not solution_file else \
-        [str(solution_file)] if len(segments) == 1 else [f"{solution_file}.part{k}" for k in range(len(segments))]
+    n_solves = sum(len(p) for p in pieces_of)
+    parts = [None] * n_solves if not solution_file else \
+        [str(solution_file)] if n_solves == 1 else [f"{solution_file}.part{k}" for k in range(n_solves)]
+    retired = {"checked": 0, "kept": 0, "path_cpu_s": 0.0}
+    h = settings.time_step_s
     try:
-        for k, (t0, t1, h) in enumerate(segments):
-            rail_frames.segment(t0, t1)
-            run_settings = dynamic_settings(t1, h, start_time_s=t0, spectral_radius=settings.spectral_radius,
-                                            solution_file=parts[k], solution_period_s=settings.solution_period_s)
-            with _solver_banner_off():
-                mbs.SolveDynamic(run_settings, updateInitialValues=True)
-            pieces.append(_read_segment(mbs, pm))
+        k = 0
+        for c, chunk_pieces in enumerate(pieces_of):
+            if c > 0:
+                pm = _hand_over(pm, scenario, settings, profile, wheel_geometry, chunks, c, unloaded, retired)
+                retired["path_cpu_s"] += pm.path_cpu_s
+                recording.attach(pm)
+            for t0, t1, h in chunk_pieces:
+                recording.segment(t0, t1)
+                run_settings = dynamic_settings(t1, h, start_time_s=t0, spectral_radius=settings.spectral_radius,
+                                                newton_absolute_tolerance=settings.newton_absolute_tolerance_n,
+                                                solution_file=parts[k], solution_period_s=settings.solution_period_s)
+                with _solver_banner_off():
+                    pm.mbs.SolveDynamic(run_settings, updateInitialValues=True)
+                recording.read(pm, (t0, t1, h))
+                k += 1
         if len(parts) > 1 and solution_file:
-            _join_solution_files(parts, solution_file)
+            join_solution_files(parts, solution_file)
     except (exu.SolverError, exu.ModelError) as exc:
         cause = getattr(exc, "__context__", None)
         if isinstance(cause, InputError):
@@ -467,7 +420,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                     "(0: the fine step throughout)")
         else:
             step = f"there the step was simulation.time_step_s = {h:g} s: set a smaller one"
-        raise SolverError("the generalized-alpha solver did not converge", time_reached_s=contact_t[-1],
+        raise SolverError("the generalized-alpha solver did not converge", time_reached_s=recording.contact_t[-1],
                           advice=f"{step}, or check the parameters for a near-zero or an extreme "
                                  "stiffness") from None
     finally:
@@ -476,8 +429,9 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         if solution_file and len(parts) > 1:
             for part in parts:
                 Path(part).unlink(missing_ok=True)
-    cpu = time.process_time() - started
-    lost_at = _contact_lost_in_coarse_steps(segments, settings.time_step_s, contact_t, contact_values)
+    # the chunks' wheel-centre tables are the full track's table in parts, built before the timed solve there
+    cpu = time.process_time() - started - retired["path_cpu_s"]
+    lost_at = recording.lost_at
     if lost_at is not None:   # a landing is an impact: solve again with the fine step throughout
         fine = simulate(scenario, settings=dataclasses.replace(settings, coarse_time_step_s=None),
                         solution_file=solution_file, profile=profile, wheel_geometry=wheel_geometry,
@@ -486,162 +440,264 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                                         "solved again with the fine step throughout")
         return dataclasses.replace(fine, cpu_time_s=fine.cpu_time_s + cpu)
 
-    time_s = np.arange(n_fine + 1) * settings.time_step_s
-    bodies = _uniform_bodies(pieces, time_s)
-    sleeper_force = _uniform(np.concatenate([p["time"] for p in pieces]),
-                             np.concatenate([p["sleepers"] for p in pieces], axis=1), time_s)
-    values = np.array(contact_values)  # (n_recorded, 3, n_wheels)
-    record = _uniform(np.array(contact_t), np.moveaxis(values, 0, -1), time_s)
+    pieces = recording.pieces
+    if recording.output_grid is None:
+        time_s = np.arange(n_fine + 1) * settings.time_step_s
+        bodies = uniform_bodies(pieces, time_s)
+        sleeper_force = uniform_samples(np.concatenate([p["time"] for p in pieces]),
+                                        np.concatenate([p["sleepers"] for p in pieces], axis=1), time_s)
+        values = np.array(recording.contact_values)  # (n_recorded, 3, n_wheels)
+        record = uniform_samples(np.array(recording.contact_t), np.moveaxis(values, 0, -1), time_s)
+    else:   # every piece is already on the output grid
+        time_s = np.concatenate([p["time"] for p in pieces])
+        bodies = uniform_bodies(pieces, time_s)
+        sleeper_force = np.concatenate([p["sleepers"] for p in pieces], axis=1)
+        record = np.concatenate([p["contact"] for p in pieces], axis=-1)
     record[0] = np.maximum(record[0], 0.0)   # a spline through coarse samples can dip below zero force
     records = tuple(WheelRecord(name=w.name, x_start_m=w.x_start_m, hertz_constant=w.hertz_constant,
                                 static_load_n=static_loads[w.name], force_n=record[0, k], penetration_m=record[1, k],
                                 rail_deflection_m=record[2, k])
                     for k, w in enumerate(wheels))
     gravity = GRAVITY_M_S2
+    track = full_track
+    rail = recording.rail_history()
     weight = (pm.vehicle.weight_n(gravity) + track.rail.mass_per_length_kg_m * (track.rail_end_m - track.rail_start_m)
               * gravity + sum(s.sleeper_mass_kg for s in track.present) * gravity)
+    info = {"contact_calls": recording.contact_calls, "steps": sum(segment_steps(seg) for seg in segments),
+            "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
+            "coordinates": recording.coordinates, **track_model_note(track, settings)}
+    if windowed:
+        info["track_window"] = {"track_window_m": settings.track_window_m, "chunks": len(chunks),
+                                "largest_window_sleepers": max(len(ch.track.supports) for ch in chunks),
+                                "retirement_checks": retired["checked"],
+                                "handovers_that_kept_sleepers": retired["kept"],
+                                "centre_path_cpu_s": retired["path_cpu_s"]}
+        info["solution_file"] = "not written: the track window changes the system from chunk to chunk"
     return PassBy(time_s=time_s, speed_m_s=pm.speed_m_s, bodies=bodies, wheels=records,
                   sleeper_x_m=track.positions_m, sleeper_force_n=sleeper_force, track=track,
-                  static_wheel_loads_n=static_loads, static_ballast_force_n=-static_ballast, weight_n=weight,
-                  step_position_m=pm.step_position_m, phases_m=pm.phases_m, hertz_source=pm.hertz_source,
-                  time_step_s=settings.time_step_s, cpu_time_s=cpu,
-                  solution_file=str(solution_file) if solution_file else None,
-                  info={"contact_calls": contact.calls, "steps": sum(_steps(seg) for seg in segments),
-                        "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
-                        "coordinates": mbs.systemData.ODE2Size(),
-                        **_track_model_note(track, settings)},
-                  rail=RailHistory(time_s=np.array(rail_frames.time_s), node_x_m=model.node_x_m.copy(),
-                                   deflection_m=np.array(rail_frames.deflection_m), slope=np.array(rail_frames.slope)))
+                  static_wheel_loads_n=static_loads, static_ballast_force_n=float(sleeper_force[:, 0].sum()),
+                  weight_n=weight, step_position_m=pm.step_position_m, phases_m=pm.phases_m,
+                  hertz_source=pm.hertz_source, time_step_s=settings.time_step_s, cpu_time_s=cpu,
+                  solution_file=str(solution_file) if solution_file else None, info=info,
+                  rail=rail)
 
 
-def _join_solution_files(parts: list[str], target) -> None:
-    """Join binary Exudyn solution files of consecutive segments into one (the first's header, the last's end).
+class _Recording:
+    """What a pass-by records while it runs, over one model or a chain of track windows.
 
-    A binary solution file is a header ending with the string "EndOfHeader",
-    rows of [index n, n reals: time, coordinates, ...], an index -1 and a
-    closing record.  A segment starts with the state its predecessor ended
-    with: that repeated row is dropped.
-    """
-    blobs = [Path(p).read_bytes() for p in parts]
-    index_size, real_size = blobs[0][7], blobs[0][8]
-    index_type = {4: "<i4", 8: "<i8"}[index_size]
-    real_type = {4: "<f4", 8: "<f8"}[real_size]
-    rows, last_time = [], None
-    for blob in blobs:
-        position = blob.index(b"EndOfHeader") + len(b"EndOfHeader")
-        while True:
-            n = int(np.frombuffer(blob, index_type, 1, position)[0])
-            if n == -1:
-                break
-            end = position + index_size + n * real_size
-            row_time = float(np.frombuffer(blob, real_type, 1, position + index_size)[0])
-            if last_time is None or row_time > last_time + 1e-12:
-                rows.append(blob[position:end])
-                last_time = row_time
-            position = end
-        closing = blob[position:]
-    Path(target).write_bytes(blobs[0][:blobs[0].index(b"EndOfHeader") + len(b"EndOfHeader")] + b"".join(rows)
-                             + closing)
-
-
-class _RailSampler:
-    """Rail node deflections at the frames of the solution file (bounded memory: one frame per period).
-
-    Exudyn writes a segment's start, every ``period_s`` after it, and its end;
-    the sampler records the states at the same times (the static state at t = 0).
+    Contact values every step; sensor data per segment, the sleeper forces put
+    on the full track's sleepers (those outside a window at their unloaded
+    static force); rail node deflections at the solution period (bounded
+    memory), the nodes outside a window at their unloaded static state.
     """
 
-    def __init__(self, mbs, vertical_index: np.ndarray, slope_index: np.ndarray, period_s: float,
-                 time_step_s: float):
-        self.mbs, self.index, self.slope_index, self.period_s = mbs, vertical_index, slope_index, period_s
-        self.tolerance_s = 0.25 * min(time_step_s, period_s)
+    def __init__(self, pm: "PassByModel", full_track: Track, unloaded: dict | None, settings: PassBySettings, bar,
+                 output_grid: np.ndarray | None = None):
+        self.full_track, self.unloaded, self.bar = full_track, unloaded, bar
+        self.output_grid, self.emitted_s = output_grid, -math.inf
+        self.fine_step_s, self.lost_at, self.mark = settings.time_step_s, None, 0
+        self.period_s, self.tolerance_s = settings.solution_period_s, 0.25 * min(settings.time_step_s,
+                                                                                settings.solution_period_s)
+        self.node_x_m = pm.track_model.node_x_m.copy() if unloaded is None else unloaded["node_x_m"]
+        n_nodes = len(self.node_x_m)
+        self.base_deflection = np.zeros(n_nodes) if unloaded is None else unloaded["deflection_m"]
+        self.base_slope = np.zeros(n_nodes) if unloaded is None else unloaded["slope"]
+        self.base_sleeper_force = np.zeros(len(full_track.supports)) if unloaded is None else unloaded["ballast_n"]
+        self.contact_t, self.contact_values = [0.0], []
+        self.pieces, self.time_s, self.deflection_m, self.slope = [], [], [], []
+        self.contact_calls, self.coordinates = 0, 0
         self.start_s, self.next_s, self.end_s = 0.0, 0.0, math.inf
-        self.time_s, self.deflection_m, self.slope = [], [], []
+        self.pm = None
+        self.attach(pm)
+        contact = pm.contact
+        self.contact_values.append([list(contact.force), list(contact.penetration), list(contact.rail_deflection)])
         self.sample(0.0)
 
+    def attach(self, pm: "PassByModel") -> None:
+        """Record from ``pm`` from now on (its rail nodes and sleepers placed on the full track's)."""
+        if self.pm is not None:
+            self.contact_calls += self.pm.contact.calls
+        self.pm = pm
+        model = pm.track_model
+        self.coordinates = max(self.coordinates, pm.mbs.systemData.ODE2Size())
+        self.columns = np.searchsorted(self.node_x_m, model.node_x_m - 1e-9)
+        self.first_sleeper = int(np.searchsorted(self.full_track.positions_m, model.track.supports[0].position_m
+                                                 - 1e-9))
+        contact, bar, contact_t, contact_values = pm.contact, self.bar, self.contact_t, self.contact_values
+
+        def post_step(mbs_, t):
+            contact_t.append(t)
+            contact_values.append([list(contact.force), list(contact.penetration), list(contact.rail_deflection)])
+            self.sample(t)
+            if bar is not None and len(contact_t) % 500 == 0:
+                bar.update(500)
+            return True
+
+        pm.mbs.SetPostStepUserFunction(post_step)
+
     def segment(self, start_s: float, end_s: float) -> None:
+        """A segment [start, end] is solved next (the rail frames restart their period at its start)."""
         self.start_s, self.next_s, self.end_s = start_s, start_s + self.period_s, end_s
 
     def sample(self, t: float) -> None:
+        """Record the rail at t if a frame is due (the solution file's frame times)."""
         if t < self.next_s - self.tolerance_s and t < self.end_s - self.tolerance_s:
             return
         self.time_s.append(t)
-        q = np.asarray(self.mbs.systemData.GetODE2Coordinates())
-        self.deflection_m.append(q[self.index])
-        self.slope.append(q[self.slope_index])
+        model = self.pm.track_model
+        q = np.asarray(self.pm.mbs.systemData.GetODE2Coordinates())
+        deflection, slope = self.base_deflection.copy(), self.base_slope.copy()
+        deflection[self.columns] = q[model.rail_vertical_index]
+        slope[self.columns] = q[model.rail_slope_index]
+        self.deflection_m.append(deflection)
+        self.slope.append(slope)
         periods = math.floor((t - self.start_s + self.tolerance_s) / self.period_s) + 1
         self.next_s = self.start_s + periods * self.period_s
 
+    def read(self, pm: "PassByModel", segment: tuple[float, float, float]) -> None:
+        """Sensor data of the segment (start, end, step) just solved (Exudyn keeps only the last solve's data).
 
-def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
-    """(start, end, step) of the solve: fine steps around each wheel's contact with the step, coarse elsewhere.
+        Notes the first time a wheel was off the rail inside a coarse segment
+        (:func:`urva_exudyn.passby_plan.contact_lost_in_coarse_steps`); with an
+        output grid, puts the segment on it at once and keeps only that.
+        """
+        piece = _read_segment(pm.mbs, pm)
+        window = piece["sleepers"]
+        if window.shape[0] != len(self.full_track.supports):
+            full = np.repeat(self.base_sleeper_force[:, None], window.shape[1], axis=1)
+            full[self.first_sleeper:self.first_sleeper + window.shape[0]] = window
+            piece["sleepers"] = full
+        if self.lost_at is None:
+            self.lost_at = contact_lost_in_coarse_steps([segment], self.fine_step_s, self.contact_t[self.mark:],
+                                                        self.contact_values[self.mark:])
+        if self.output_grid is None:
+            self.mark = len(self.contact_t)
+            self.pieces.append(piece)
+            return
+        tolerance = 1e-9 * self.fine_step_s
+        grid = self.output_grid
+        times = grid[(grid > self.emitted_s + tolerance) & (grid <= segment[1] + tolerance)]
+        if len(times):
+            values = np.moveaxis(np.array(self.contact_values), 0, -1)
+            self.pieces.append({"time": times, "bodies": uniform_bodies([piece], times),
+                                "sleepers": uniform_samples(piece["time"], piece["sleepers"], times),
+                                "contact": uniform_samples(np.array(self.contact_t), values, times)})
+            self.emitted_s = float(times[-1])
+        del self.contact_t[:-1]      # in place: the post-step function appends to these lists
+        del self.contact_values[:-1]
+        self.mark = 0
 
-    The fine step (``time_step_s``) covers, for every contact wheel, the time
-    from ``fine_before_s`` before its encounter with the step to ``fine_after_s``
-    after its departure; the rest of the record (settling, the decay between and
-    after the impacts) uses ``coarse_time_step_s``.  Without a step (roughness,
-    flats, any [[irregularity]] besides the step, at rest) or without a coarse step
-    the fine step is used throughout.
-    Segment ends are rounded to whole fine steps, so every segment is a whole
-    number of its own steps and the record can be put on the fine grid.
+    def rail_history(self) -> RailHistory:
+        """The rail frames recorded."""
+        if self.pm is not None:
+            self.contact_calls += self.pm.contact.calls
+            self.pm = None
+        return RailHistory(time_s=np.array(self.time_s), node_x_m=self.node_x_m.copy(),
+                           deflection_m=np.array(self.deflection_m), slope=np.array(self.slope))
+
+
+def _unloaded_track_state(track: Track) -> dict:
+    """The static state of ``track`` under its own weight (no vehicle): what a window lays ahead.
+
+    Returns a dict with ``node_x_m``, ``coordinates`` (per node, all its
+    coordinates), ``deflection_m`` and ``slope`` per rail node, and per support
+    ``sleeper_m`` (displacement, up +) and ``ballast_n`` (force on the ground,
+    down +).
     """
-    s = pm.settings
-    end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
-    coarse = s.coarse_time_step_s
-    if (coarse is None or coarse <= s.time_step_s or pm.phases_m is None or pm.speed_m_s <= 0
-            or not pm.localised):
-        return [(0.0, end, s.time_step_s)]
-    windows = []
-    for wheel in pm.contact.wheels:
-        t_enc = (pm.phases_m[0] - wheel.x_start_m) / pm.speed_m_s - s.fine_before_s
-        t_dep = (pm.phases_m[3] - wheel.x_start_m) / pm.speed_m_s + s.fine_after_s
-        if t_enc < end:
-            windows.append((max(t_enc, 0.0), min(t_dep, end)))
-    if not windows:
-        return [(0.0, end, coarse if coarse > s.time_step_s else s.time_step_s)]
-    windows.sort()
-    merged = [list(windows[0])]
-    for lo, hi in windows[1:]:
-        if lo <= merged[-1][1]:
-            merged[-1][1] = max(merged[-1][1], hi)
+    import exudyn as exu
+    from .track import build_track, new_system
+    _, mbs = new_system()
+    model = build_track(mbs, track, gravity_m_s2=GRAVITY_M_S2)
+    mbs.Assemble()
+    model.read_indices(mbs)
+    settings = _static_settings()
+    with _solver_banner_off():
+        converged = mbs.SolveStatic(settings)
+    if not converged:
+        raise SolverError("the static state of the unloaded track did not converge", time_reached_s=0.0,
+                          advice="check the track for a near-zero or an extreme stiffness")
+    q = np.asarray(mbs.systemData.GetODE2Coordinates())
+    starts = [mbs.GetNodeODE2Index(n) for n in model.rail_nodes]
+    per_node = len(mbs.GetNode(model.rail_nodes[0])["referenceCoordinates"])
+    ballast = np.array([-_connector_force(mbs, b) if b is not None else 0.0 for b in model.ballast_connectors])
+    sleeper = np.array([q[i] if i >= 0 else 0.0 for i in model.sleeper_index])
+    return {"node_x_m": model.node_x_m.copy(), "sleeper_x_m": track.positions_m, "coordinates": np.array([q[s:s + per_node] for s in starts]),
+            "deflection_m": q[model.rail_vertical_index].copy(), "slope": q[model.rail_slope_index].copy(),
+            "sleeper_m": sleeper, "ballast_n": ballast}
+
+
+def _hand_over(pm: "PassByModel", scenario, settings: PassBySettings, profile, wheel_geometry, chunks: list,
+               c: int, unloaded: dict, retired: dict) -> "PassByModel":
+    """The model of chunk c, started from the state in which ``pm`` (chunk c - 1) ended.
+
+    Sleepers behind the new window whose dynamic ballast force (k_b (y - y_0)
+    + c_b v, y_0 the unloaded static displacement) is still above
+    ``track_retire_load_fraction`` of the smallest static wheel load stay in
+    the window, with every sleeper in front of them.
+    """
+    import exudyn as exu
+    chunk = chunks[c]
+    old_model, old_mbs = pm.track_model, pm.mbs
+    q_old = np.asarray(old_mbs.systemData.GetODE2Coordinates())
+    v_old = np.asarray(old_mbs.systemData.GetODE2Coordinates_t())
+    full = unloaded
+    full_x = full["node_x_m"]
+    positions = np.asarray([s.position_m for s in chunk.track.supports])
+    old_track = old_model.track
+    threshold = settings.track_retire_load_fraction * min(pm.rigid_static.loads_n[w.name] for w in pm.contact.wheels)
+    first_new = positions[0]
+    keep_from = None
+    for j, support in enumerate(old_track.supports):
+        if support.position_m >= first_new - 1e-9 or old_model.sleeper_index[j] < 0:
+            continue
+        retired["checked"] += 1
+        i = old_model.sleeper_index[j]
+        y0 = unloaded_sleeper(full, support.position_m)
+        force = support.k_ballast_n_per_m * (q_old[i] - y0) + support.c_ballast_n_s_per_m * v_old[i]
+        if abs(force) > threshold:
+            keep_from = support.position_m if keep_from is None else min(keep_from, support.position_m)
+    track = chunk.track
+    if keep_from is not None:
+        track = window_track(pm.full_track, keep_from, track.supports[-1].position_m)
+        retired["kept"] += 1
+    new = build_passby(scenario, settings=settings, profile=profile, wheel_geometry=wheel_geometry,
+                       window=(track, chunk.start_s, chunk.end_s, window_end_loads(track, unloaded)))
+    mbs, model = new.mbs, new.track_model
+    q = np.zeros(mbs.systemData.ODE2Size())
+    v = np.zeros_like(q)
+    old_by_x = {round(float(x) * 1e6): n for x, n in zip(old_model.node_x_m, old_model.rail_nodes)}
+    for x, node in zip(model.node_x_m, model.rail_nodes):
+        start = mbs.GetNodeODE2Index(node)
+        old_node = old_by_x.get(round(float(x) * 1e6))
+        if old_node is not None:
+            s = old_mbs.GetNodeODE2Index(old_node)
+            n = len(full["coordinates"][0])
+            q[start:start + n], v[start:start + n] = q_old[s:s + n], v_old[s:s + n]
         else:
-            merged.append([lo, hi])
-    ratio = max(1, int(round(coarse / s.time_step_s)))
-    grid = ratio * s.time_step_s                      # coarse segments end on whole coarse steps
-    segments, t = [], 0.0
-    for lo, hi in merged:
-        lo = math.floor(lo / grid) * grid
-        hi = min(math.ceil(hi / grid) * grid, end)
-        if lo > t + 1e-12:
-            segments.append((t, lo, grid))
-        if hi > max(lo, t) + 1e-12:
-            segments.append((max(lo, t), hi, s.time_step_s))
-        t = max(t, hi)
-    if end > t + 1e-12:
-        segments.append((t, end, grid))
-    return segments
-
-
-def _contact_lost_in_coarse_steps(segments, fine_step_s: float, times_s: list, values: list) -> float | None:
-    """The first time (s) at which a wheel was off the rail inside a coarse segment, or None.
-
-    The coarse step is only valid away from impacts; a wheel in flight lands
-    with an impact that the coarse step does not resolve.  ``values`` holds
-    (force, penetration, rail deflection) per wheel at each of ``times_s``.
-    """
-    t = np.asarray(times_s)
-    off = np.any(np.asarray(values)[:, 1, :] <= 0, axis=1)
-    for t0, t1, h in segments:
-        if h > fine_step_s * (1 + 1e-9):
-            inside = off & (t > t0 + 1e-12) & (t <= t1 + 1e-12)
-            if inside.any():
-                return float(t[np.argmax(inside)])
-    return None
-
-
-def _steps(segment) -> int:
-    t0, t1, h = segment
-    return max(1, int(round((t1 - t0) / h)))
+            row = full["coordinates"][int(np.argmin(np.abs(full_x - x)))]
+            q[start:start + len(row)] = row
+    old_sleepers = {round(s.position_m * 1e6): old_model.sleeper_index[j] for j, s in enumerate(old_track.supports)}
+    for j, s in enumerate(model.track.supports):
+        i = model.sleeper_index[j]
+        if i < 0:
+            continue
+        o = old_sleepers.get(round(s.position_m * 1e6), -1)
+        if o >= 0:
+            q[i], v[i] = q_old[o], v_old[o]
+        else:
+            q[i] = unloaded_sleeper(full, s.position_m)
+    for name, body in new.handles.bodies.items():
+        s_old = old_mbs.GetNodeODE2Index(pm.handles.bodies[name].node)
+        s_new = mbs.GetNodeODE2Index(body.node)
+        n = len(mbs.GetNode(body.node)["referenceCoordinates"])
+        q[s_new:s_new + n], v[s_new:s_new + n] = q_old[s_old:s_old + n], v_old[s_old:s_old + n]
+    for configuration in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+        mbs.systemData.SetODE2Coordinates(q, configuration)
+        mbs.systemData.SetODE2Coordinates_t(v, configuration)
+    # the solver's initial accelerations see the force objects as they are: fill them with the contact forces
+    new.contact.pre_newton(mbs, chunk.start_s, 0, 0)
+    new.contact.calls = 0
+    return new
 
 
 def _read_segment(mbs, pm: "PassByModel") -> dict:
@@ -658,55 +714,6 @@ def _read_segment(mbs, pm: "PassByModel") -> dict:
     return {"time": t, "bodies": bodies, "sleepers": sleepers}
 
 
-def _uniform(t: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """Values (..., n) at times t (increasing, possibly repeated at segment joins) on the uniform grid.
-
-    Samples already on the grid are taken as they are; those of coarse
-    segments are interpolated with a cubic spline (the coarse step resolves the
-    content there: it is used only away from the impacts).
-    """
-    from scipy.interpolate import CubicSpline
-    t, keep = np.unique(np.round(t, 12), return_index=True)
-    values = np.asarray(values)[..., keep]
-    if len(t) == len(grid) and np.allclose(t, grid, atol=1e-12):
-        return values
-    return CubicSpline(t, values, axis=-1)(grid)
-
-
-def _uniform_bodies(pieces: list[dict], grid: np.ndarray) -> dict:
-    import dataclasses
-    t = np.concatenate([p["time"] for p in pieces])
-    out = {}
-    for name, first in pieces[0]["bodies"].items():
-        fields = {}
-        for f in dataclasses.fields(first):
-            if f.name in ("name", "time_s") or getattr(first, f.name) is None:
-                continue
-            fields[f.name] = _uniform(t, np.concatenate([getattr(p["bodies"][name], f.name) for p in pieces]), grid)
-        out[name] = dataclasses.replace(first, time_s=grid, **fields)
-    return out
-
-
-def _check_time_step(time_step_s: float, contact_duration_s: float | None) -> None:
-    if contact_duration_s is None:
-        return
-    limit = contact_duration_s / 20
-    if time_step_s > limit:
-        raise InputError(f"is too coarse for the contact: the wheel passes the discontinuity in "
-                         f"{contact_duration_s * 1e3:.3g} ms, and a time step of at most a twentieth of that "
-                         f"({limit:.3g} s) is needed; set simulation.time_step_s <= {limit:.3g}",
-                         field="simulation.time_step_s", value=time_step_s)
-
-
-def _track_model_note(track: Track, settings: PassBySettings) -> dict:
-    """``{"track_model": ...}`` saying how a track beyond the paper's model was simulated (empty for the
-    paper's Euler-Bernoulli rail with viscous dampers)."""
-    if track.rail.theory == "euler_bernoulli" and not track.has_loss_factors:
-        return {}
-    return {"track_model": {"rail": track.rail.describe(),
-                            "damping": track.damping_description(settings.loss_factor_frequency_hz)}}
-
-
 def _connector_force(mbs, connector: int) -> float:
     import exudyn as exu
     return float(mbs.GetObjectOutput(connector, exu.OutputVariableType.Force))
@@ -719,6 +726,16 @@ def solve_static(pm: PassByModel) -> None:
     estimate with every wheel already in contact: the rail deflection of a beam
     on elastic foundation under the wheel loads, the vehicle on springs of the
     series track + linearised Hertz stiffness.
+
+    Parameters
+    ----------
+    pm : PassByModel
+        The assembled model; its initial coordinates become the static state.
+
+    Raises
+    ------
+    SolverError
+        When Newton fails or the wheel loads do not sum to the vehicle's weight (1e-6).
     """
     import exudyn as exu
     from .vehicle import static_solution
@@ -754,17 +771,7 @@ def solve_static(pm: PassByModel) -> None:
         rail = np.interp(wheel.x_start_m, x, deflection) + wheel.centre_path.value(wheel.x_start_m)
         q0[wheel.vertical_index] = rail - (rigid.loads_n[wheel.name] / wheel.hertz_constant) ** (2 / 3)
     mbs.systemData.SetODE2Coordinates(q0, exu.ConfigurationType.Initial)
-    settings = exu.SimulationSettings()
-    settings.staticSolver.newton.relativeTolerance = 1e-9
-    settings.staticSolver.newton.absoluteTolerance = 1e-3   # N: round-off with 1e9 N/m stiffnesses is ~1e-5 N
-    settings.staticSolver.newton.maxIterations = 50
-    settings.staticSolver.adaptiveStep = False
-    settings.staticSolver.numberOfLoadSteps = 1
-    settings.staticSolver.useLoadFactor = False
-    settings.staticSolver.verboseMode = 0
-    settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    settings.solution.file.write = False
-    settings.solution.sensors.writePeriod = 1e9
+    settings = _static_settings()
     contact.static = True
     try:
         with _solver_banner_off():
@@ -781,6 +788,23 @@ def solve_static(pm: PassByModel) -> None:
     zeros = np.zeros_like(q_static)
     mbs.systemData.SetODE2Coordinates_t(zeros, exu.ConfigurationType.Initial)
     mbs.systemData.SetODE2Coordinates_tt(zeros, exu.ConfigurationType.Initial)
+
+
+def _static_settings():
+    """Exudyn settings of a static solve: Newton to 1e-3 N (round-off with 1e9 N/m stiffnesses is ~1e-5 N)."""
+    import exudyn as exu
+    settings = exu.SimulationSettings()
+    settings.staticSolver.newton.relativeTolerance = 1e-9
+    settings.staticSolver.newton.absoluteTolerance = 1e-3
+    settings.staticSolver.newton.maxIterations = 50
+    settings.staticSolver.adaptiveStep = False
+    settings.staticSolver.numberOfLoadSteps = 1
+    settings.staticSolver.useLoadFactor = False
+    settings.staticSolver.verboseMode = 0
+    settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    settings.solution.file.write = False
+    settings.solution.sensors.writePeriod = 1e9
+    return settings
 
 
 #: an estimated static rail deflection beyond this (m) means supports far too soft to carry the vehicle
@@ -827,3 +851,13 @@ def _progress(total: int, enabled: bool):
         return None
     from tqdm import tqdm
     return tqdm(total=total, desc="pass-by", unit="step", leave=False)
+
+
+def _add_end_loads(mbs, model, end_loads: dict) -> None:
+    """``LoadCoordinate`` on the y and y' of the rail nodes named in ``end_loads`` (see :func:`urva_exudyn.passby_plan.window_end_loads`)."""
+    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate
+    for x, (force, moment) in end_loads.items():
+        node = model.rail_nodes[int(np.argmin(np.abs(model.node_x_m - x)))]
+        for coordinate, value in ((1, force), (3, moment)):
+            marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=coordinate))
+            mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=float(value)))

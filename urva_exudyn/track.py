@@ -35,7 +35,8 @@ from .track_data import (DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, GRAVITY_M_S2, RAIL_TH
 __all__ = [  # the track as data, re-exported, and its Exudyn build
     "DEFAULT_LOSS_FACTOR_FREQUENCY_HZ", "GRAVITY_M_S2", "RAIL_THEORIES", "SUPPORT_FIELDS", "Rail", "Support", "Track",
     "load_track", "track_from_table", "RailInterpolation", "hermite_shape", "lagrange_shape", "TrackModel",
-    "build_track", "hanging_ballast_force", "LinearisedTrack", "linearised_matrices", "new_system",
+    "build_track", "hanging_ballast_force", "element_end_forces", "LinearisedTrack", "linearised_matrices",
+    "new_system",
 ]
 
 #: drawing (Exudyn graphics only): the rail is a band this high centred on its axis (y = 0), its head at
@@ -68,6 +69,13 @@ class RailInterpolation:
     an ANCF node); ``weights(e, x)`` gives the matching weights as Python
     floats.  By the principle of virtual work the same weights distribute a
     vertical point force at x onto those coordinates.
+
+    Attributes
+    ----------
+    theory : str
+        ``"euler_bernoulli"`` or ``"timoshenko"``.
+    element_x_m : tuple of float
+        The element ends, increasing, in m.
     """
 
     theory: str
@@ -84,18 +92,53 @@ class RailInterpolation:
         return len(self.element_x_m) - 1
 
     def element_of(self, x_m: float) -> int:
-        """Index of the element containing x (clipped to the rail)."""
+        """Index of the element containing x (clipped to the rail).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        int
+            The element index.
+        """
         i = int(np.searchsorted(self.element_x_m, x_m, side="right")) - 1
         return min(max(i, 0), self.element_count - 1)
 
     def entries(self, element: int) -> tuple[tuple[int, int], ...]:
-        """(node index, kind) of the coordinates the deflection in ``element`` depends on."""
+        """(node index, kind) of the coordinates the deflection in an element depends on.
+
+        Parameters
+        ----------
+        element : int
+            Element index.
+
+        Returns
+        -------
+        tuple of tuple
+            (node index, kind) pairs, kind 0 for y and 1 for the node's second coordinate.
+        """
         if self.theory == "timoshenko":
             return ((2 * element, 0), (2 * element + 1, 0), (2 * element + 2, 0))
         return ((element, 0), (element, 1), (element + 1, 0), (element + 1, 1))
 
     def weights(self, element: int, x_m: float) -> tuple[float, ...]:
-        """The weights of :meth:`entries` at x (scalar arithmetic, for the contact's inner loop)."""
+        """The weights of :meth:`entries` at x (scalar arithmetic, for the contact's inner loop).
+
+        Parameters
+        ----------
+        element : int
+            Element index.
+        x_m : float
+            Position inside it, in m.
+
+        Returns
+        -------
+        tuple of float
+            One weight per entry (slope weights in m).
+        """
         a, b = self.element_x_m[element], self.element_x_m[element + 1]
         length = b - a
         xi = (x_m - a) / length
@@ -113,6 +156,18 @@ def hermite_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
     Returns the weights of (y_a, y'_a, y_b, y'_b): the vertical deflection at x
     and, by the principle of virtual work, the share of a vertical point force at
     x that goes to each of the four coordinates.  Vectorised over x.
+
+    Parameters
+    ----------
+    x_m : array_like
+        Positions, in m.
+    x_a, x_b : float
+        The element's ends, in m.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 4) weights of (y_a, y'_a, y_b, y'_b).
     """
     length = x_b - x_a
     xi = (np.asarray(x_m, dtype=float) - x_a) / length
@@ -126,6 +181,18 @@ def lagrange_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
 
     The weights of (y_a, y_mid, y_b), the displacement interpolation of
     Exudyn's 3-node ``ObjectBeamGeometricallyExact2D``.  Vectorised over x.
+
+    Parameters
+    ----------
+    x_m : array_like
+        Positions, in m.
+    x_a, x_b : float
+        The element's ends, in m.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) weights of (y_a, y_mid, y_b).
     """
     s = 2.0 * (np.asarray(x_m, dtype=float) - x_a) / (x_b - x_a) - 1.0
     return np.stack([0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)], axis=-1)
@@ -147,6 +214,21 @@ class TrackModel:
     after ``mbs.Assemble()``.  ``rail_slope_index`` is each node's second
     coordinate: the slope y' of an ANCF node, the rotation theta of a
     Timoshenko node.
+
+    Attributes
+    ----------
+    track : Track
+        The track built.
+    node_x_m : numpy.ndarray
+        Rail node positions, in m.
+    rail_nodes, elements : list of int
+        Exudyn node and object numbers of the rail.
+    support_rail_node : list of int
+        Per support, the index of the rail node above it.
+    sleeper_nodes, pad_connectors, ballast_connectors : list
+        Per support, Exudyn numbers (None for a missing support).
+    rail_vertical_index, rail_slope_index, sleeper_index : numpy.ndarray
+        Global ODE2 indices (after :meth:`read_indices`; -1 for a missing sleeper).
     """
 
     track: Track
@@ -171,7 +253,13 @@ class TrackModel:
         return 2 if self.track.rail.theory == "timoshenko" else 3
 
     def read_indices(self, mbs) -> None:
-        """Fill the global coordinate indices (call after ``mbs.Assemble()``)."""
+        """Fill the global coordinate indices (call after ``mbs.Assemble()``).
+
+        Parameters
+        ----------
+        mbs : exudyn.MainSystem
+            The assembled system.
+        """
         starts = np.array([mbs.GetNodeODE2Index(n) for n in self.rail_nodes])
         self.rail_vertical_index = starts + 1
         self.rail_slope_index = starts + self._second_coordinate
@@ -183,19 +271,20 @@ class TrackModel:
         return np.concatenate([np.column_stack([self.rail_vertical_index, self.rail_slope_index]).ravel(),
                                self.sleeper_index[self.sleeper_index >= 0]])
 
-    def contact_coordinates(self, x_min_m: float, x_max_m: float) -> list[tuple[int, int]]:
-        """(node number, local coordinate) of the rail coordinates that a wheel between the two x can load.
-
-        The nodes in [x_min, x_max], in order; for each its vertical coordinate
-        and, for an ANCF rail, its slope (the Hermite interpolation weighs both).
-        """
-        kinds = (1,) if self.track.rail.theory == "timoshenko" else (1, 3)
-        return [(node, kind) for node, x in zip(self.rail_nodes, self.node_x_m) if x_min_m <= x <= x_max_m
-                for kind in kinds]
-
     def vertical_interpolation(self, x_m: float) -> tuple[int, tuple[int, ...], tuple[float, ...]]:
         """(element, global ODE2 indices, weights): the rail's vertical deflection at x is
-        sum(weights * q[indices]) (after :meth:`read_indices`)."""
+        sum(weights * q[indices]) (after :meth:`read_indices`).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        tuple
+            (element index, global ODE2 indices, weights).
+        """
         interpolation = self.interpolation
         element = interpolation.element_of(x_m)
         indices = tuple(int((self.rail_vertical_index if kind == 0 else self.rail_slope_index)[node])
@@ -203,14 +292,97 @@ class TrackModel:
         return element, indices, interpolation.weights(element, x_m)
 
     def element_of(self, x_m: float) -> int:
-        """Index of the rail element containing x (clipped to the rail)."""
+        """Index of the rail element containing x (clipped to the rail).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        int
+            The element index.
+        """
         return self.interpolation.element_of(x_m)
+
+    def element_coordinates(self, element: int) -> tuple[list[int], tuple[int, ...]]:
+        """The rail nodes of an element and where its interpolation's coordinates sit among theirs.
+
+        Parameters
+        ----------
+        element : int
+            Rail element index.
+
+        Returns
+        -------
+        nodes : list of int
+            Exudyn node numbers of the element's nodes, in order.
+        positions : tuple of int
+            For each entry of :meth:`RailInterpolation.entries`, its position in
+            the nodes' coordinates laid end to end (ANCF nodes have 4: x, y, x',
+            y'; Timoshenko nodes 3: x, y, theta).
+        """
+        entries = self.interpolation.entries(element)
+        node_index = sorted({node for node, _ in entries})
+        per_node = 3 if self.track.rail.theory == "timoshenko" else 4
+        local = {0: 1, 1: self._second_coordinate}
+        positions = tuple(node_index.index(node) * per_node + local[kind] for node, kind in entries)
+        return [self.rail_nodes[i] for i in node_index], positions
 
     def shape_at(self, x_m: float) -> tuple[int, np.ndarray]:
         """(element, N): the rail's vertical deflection at x is N @ the element's coordinates of
-        :meth:`RailInterpolation.entries` ([y_a, y'_a, y_b, y'_b] for ANCF)."""
+        :meth:`RailInterpolation.entries` ([y_a, y'_a, y_b, y'_b] for ANCF).
+
+        Parameters
+        ----------
+        x_m : float
+            Position, in m.
+
+        Returns
+        -------
+        tuple
+            (element index, numpy.ndarray of weights).
+        """
         element = self.element_of(x_m)
         return element, np.array(self.interpolation.weights(element, x_m))
+
+
+def element_end_forces(rail, length_m: float, coordinates, gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """Forces that an Euler-Bernoulli rail element exerts on its two end nodes (linear beam theory).
+
+    The element's vertical coordinates (y_a, y'_a, y_b, y'_b) (m and slope)
+    give the nodal forces -K_e q_e of the cubic Hermite element, K_e = EI/L^3
+    [[12, 6L, -12, 6L], [6L, 4L^2, -6L, 2L^2], [-12, -6L, 12, -6L],
+    [6L, 2L^2, -6L, 4L^2]], plus the consistent load of its weight
+    (-wL/2, -wL^2/12, -wL/2, +wL^2/12), w = rho A g.  A track window puts the
+    part on the end node as a constant load where it cuts the rail, so the
+    rail it keeps feels the rail it dropped (or not yet laid) as it was.
+
+    Parameters
+    ----------
+    rail : urva_exudyn.track_data.Rail
+        The rail (EI in N m^2, mass per length in kg/m).
+    length_m : float
+        Element length, in m.
+    coordinates : array_like
+        (y_a, y'_a, y_b, y'_b): displacements in m, slopes dimensionless.
+    gravity_m_s2 : float
+        Gravity, in m/s^2.
+
+    Returns
+    -------
+    numpy.ndarray
+        (4,) generalised forces on (y_a, y'_a, y_b, y'_b): N, and N m per unit slope.
+    """
+    L = float(length_m)
+    k = rail.bending_stiffness_n_m2 / L ** 3 * np.array([[12, 6 * L, -12, 6 * L],
+                                                         [6 * L, 4 * L * L, -6 * L, 2 * L * L],
+                                                         [-12, -6 * L, 12, -6 * L],
+                                                         [6 * L, 2 * L * L, -6 * L, 4 * L * L]])
+    w = rail.mass_per_length_kg_m * gravity_m_s2
+    weight = np.array([-w * L / 2, -w * L * L / 12, -w * L / 2, w * L * L / 12])
+    return -k @ np.asarray(coordinates, dtype=float) + weight
 
 
 def _viscous_equivalent(damping: float, loss_factor: float, stiffness: float, frequency_hz: float | None) -> float:
@@ -268,6 +440,22 @@ def build_track(mbs, track: Track, *, gravity_m_s2: float = GRAVITY_M_S2,
     takes them as complex stiffnesses instead.  A hanging sleeper
     (``Support.ballast_gap_m`` > 0) gets a ballast that acts in compression
     only, past the gap (:func:`hanging_ballast_force`).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system to add to (before ``Assemble``).
+    track : Track
+        The track.
+    gravity_m_s2 : float
+        Gravity, in m/s^2 (0: none).
+    loss_factor_frequency_hz : float or None
+        Frequency at which loss factors become viscous dampers, in Hz.
+
+    Returns
+    -------
+    TrackModel
+        Handles to the rail, sleepers and connectors (call ``read_indices`` after ``Assemble``).
     """
     from exudyn.itemInterface import (CoordinateConstraint, CoordinateSpringDamper, LoadCoordinate,
                                       MarkerNodeCoordinate, Node1D, NodePointGround, ObjectMass1D)
@@ -405,6 +593,17 @@ class LinearisedTrack:
     node, in node order (``rail_dof[i] = (2i, 2i + 1)``), then the sleepers of
     the present supports.  ``support_dof[j]`` = (rail y, sleeper) positions of
     support j (-1 for the sleeper of a missing one).
+
+    Attributes
+    ----------
+    mass, stiffness, damping : numpy.ndarray
+        Mass (kg), stiffness (N/m) and damping (N s/m) matrices.
+    node_x_m : numpy.ndarray
+        Rail node positions, in m.
+    rail_dof : numpy.ndarray
+        (n_nodes, 2) positions of each node's y and second coordinate.
+    support_dof : numpy.ndarray
+        (n_supports, 2) positions of each support's rail y and sleeper.
     """
 
     mass: np.ndarray
@@ -422,6 +621,16 @@ def linearised_matrices(track: Track) -> LinearisedTrack:
     configuration, its loss factors left out (see :func:`build_track`); the
     axial coordinates (x, x' of every rail node, exactly uncoupled from the
     vertical ones) are dropped.
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+
+    Returns
+    -------
+    LinearisedTrack
+        Mass (kg), stiffness (N/m) and damping (N s/m) of the vertical problem.
     """
     import exudyn as exu
     _, mbs = new_system()
@@ -442,7 +651,13 @@ def linearised_matrices(track: Track) -> LinearisedTrack:
 
 
 def new_system():
-    """A fresh Exudyn (SystemContainer, MainSystem) pair, with the renderer suppressed (headless)."""
+    """A fresh Exudyn (SystemContainer, MainSystem) pair, with the renderer suppressed (headless).
+
+    Returns
+    -------
+    tuple
+        (exudyn.SystemContainer, exudyn.MainSystem).
+    """
     import exudyn as exu
     ui = getattr(getattr(exu, "special", None), "userInterface", None)
     if ui is not None:
