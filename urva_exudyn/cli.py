@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from .errors import SolverError, UrvaError
 
@@ -80,9 +81,11 @@ def _run_run(args) -> None:
             write_vtk(result, out, surface=surface)
     if not args.quiet:
         print(text_summary(summary))
+        # a windowed pass-by writes no solution file (its Exudyn system changes from chunk to chunk)
+        wrote_solution = (Path(args.out) / "passby.sol").is_file()
         print(f"wrote {args.out}/summary.json, signals.csv" + ("" if args.no_plots else ", figures")
-              + ("" if args.no_solution_file else ", passby.sol") + (", vtk/" if args.vtk else "")
-              + (" (viewing: see README, 'Visualisation and export')" if args.vtk or not args.no_solution_file else ""))
+              + (", passby.sol" if wrote_solution else "") + (", vtk/" if args.vtk else "")
+              + (" (viewing: see README, 'Visualisation and export')" if args.vtk or wrote_solution else ""))
 
 
 # -- urva receptance -------------------------------------------------------
