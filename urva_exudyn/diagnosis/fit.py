@@ -57,22 +57,30 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from .align import DEFAULT_BAND_HZ, align_run
-from ..processes import ProcessPool
 from .effects import CATALOGUE
-from .model import DIFF_STEP, NONE, Effect, RunModel, record_job
-from .gap import (
-    DEFAULT_BANDS_HZ,
-    RunGap,
-    noise_gap_db,
-    residual_vector,
-    run_gap,
-    scalar_gap,
-)
+from .evaluator import Evaluator
+from .model import DIFF_STEP, NONE, Effect, OnTop
+from .gap import balanced_gap, noise_gap_db, residual_vector, scalar_gap, sensor_gaps
+
+__all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_DB", "VETO_MIN_DB",
+           "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
+           "EffectFit", "fit_effect", "parameter_uncertainty", "Ranking", "Combination", "threshold_db",
+           "vetoed", "decide", "rank_effects", "forward_selection"]
 
 MIN_REDUCTION_DB = 0.5
 MIN_RELATIVE_REDUCTION = 0.2
 NOISE_FACTOR = 1.0
+#: a sensor whose held-out gap without any effect is at most this (dB) matches
+MATCH_DB = 1.0
+#: a source effect is vetoed when it makes a matching sensor worse by more than max(VETO_MIN_DB, VETO_RELATIVE x its gap)
+VETO_MIN_DB = 0.3
+VETO_RELATIVE = 0.5
+#: the note of rail_roughness when no run has a vehicle sensor
+ROUGHNESS_WITHOUT_VEHICLE_SENSOR = (
+    "no vehicle sensor: the roughness realisation cannot be measured (axle-box method), so a seeded "
+    "realisation of the fitted PSD stands in and only band levels can match, not waveforms")
+#: forward selection fits this many runners-up of the single-effect ranking on top of the winner (None: all)
+COMBINE_CANDIDATES = 3
 #: model evaluations of the least-squares refinement: None = 4 (n_free + 1)
 DEFAULT_MAX_EVALUATIONS = None
 
@@ -91,83 +99,34 @@ def split_runs(runs: Sequence) -> tuple[tuple[int, ...], tuple[int, ...]]:
     return fit, held
 
 
-class Evaluator:
-    """The runs of a measurement against the model: base alignment, gaps of any effect, caches."""
-
-    def __init__(self, measurement, scenario, *, band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
-                 bands_hz: tuple[float, float] = DEFAULT_BANDS_HZ,
-                 rate_hz: float | None = None, workers: int | None = None):
-        self.measurement = measurement
-        self.runs = tuple(measurement.runs)
-        self.band_hz, self.bands_hz = band_hz, bands_hz
-        self.models = tuple(RunModel(r, scenario) for r in self.runs)
-        self.rate_hz = rate_hz
-        import os
-        self.workers = int(workers if workers is not None else min(2, os.cpu_count() or 1))
-        self._pool = None
-        self.evaluations = 0
-        self._aligned: dict = {}
-        self.shift_s = []
-        for i in range(len(self.runs)):
-            a, _ = self.aligned(NONE, {}, i, search=True)
-            self.shift_s.append(a.shift_s)
-
-    def aligned(self, effect: Effect, values: Mapping[str, float], i: int, *, search: bool = False):
-        key = (effect.record_key(values), i)
-        if key in self._aligned:
-            return self._aligned[key]
-        rec = effect.apply(self.models[i], values)
-        run = self.runs[i]
-        options = dict(band_hz=self.band_hz, rate_hz=self.rate_hz)
-        if not search:
-            options.update(expected_shift_s=self.shift_s[i], max_shift_s=1.0 / run.rate_hz)
-        a = align_run(run, rec.time_s, rec.signals, sim_quantities=rec.quantities, **options)
-        self._aligned[key] = (a, rec.phase_times_s)
-        return self._aligned[key]
-
-    def gap_of(self, effect: Effect, values: Mapping[str, float], i: int) -> RunGap:
-        a, phases = self.aligned(effect, values, i)
-        return run_gap(a, phases, run=self.runs[i].name, bands_hz=self.bands_hz)
-
-    def gaps(self, effect: Effect, values: Mapping[str, float], runs: Sequence[int]) -> list[RunGap]:
-        self.evaluations += 1
-        self.prefetch(effect, values, runs)
-        return [self.gap_of(effect, values, i) for i in runs]
-
-    def prefetch(self, effect: Effect, values: Mapping[str, float], runs: Sequence[int]) -> None:
-        """Simulate the missing pass-bys of a pass-by effect for several runs at once, in worker processes."""
-        if not effect.needs_passby or self.workers < 2:
-            return
-        key = effect.record_key(values)
-        todo = [i for i in dict.fromkeys(runs) if not self.models[i].has_record(key)]
-        if len(todo) < 2:
-            return
-        for i in todo:
-            self.models[i].base_passby       # the effects need it (e.g. the roughness's extent)
-        if self._pool is None:
-            self._pool = ProcessPool(self.workers)
-        records = self._pool.map(record_job, [(self.models[i], effect, dict(values)) for i in todo])
-        for i, rec in zip(todo, records):
-            self.models[i].store_record(key, rec)
-            self.models[i].passby_count += 1
-
-    def close(self) -> None:
-        """Stop the worker processes."""
-        if self._pool is not None:
-            self._pool.close()
-            self._pool = None
-
-    def ground_distance_m(self) -> dict:
-        return {s.name: abs(s.y_m) for r in self.runs for s in r.sensors if s.on_ground}
-
-    @property
-    def passby_count(self) -> int:
-        return sum(m.passby_count for m in self.models)
-
-
 @dataclass(frozen=True)
 class EffectFit:
-    """One effect fitted: parameters, gaps before/after on fitted and held-out runs (dB)."""
+    """One effect fitted: parameters, gaps before/after on the fitted and held-out runs.
+
+    Attributes
+    ----------
+    effect, stage : str
+        The effect's name and where on the path it acts.
+    parameters, derived : mapping of str to float
+        Fitted parameters and derived quantities (SI units).
+    gap_before, gap_after : float
+        Scalar gap (:func:`~urva_exudyn.diagnosis.gap.scalar_gap`) of the fitted runs without and with it, dB.
+    heldout_gap_before, heldout_gap_after : float
+        The same on the held-out runs, dB.
+    evaluations : int
+        Model evaluations the fit took.
+    uncertainty : mapping of str to float, optional
+        Standard deviations of the parameters (SI units), for the winner.
+    note : str
+        A remark (a veto, a fallback).
+    heldout_balanced_before, heldout_balanced_after : float
+        Sensor-balanced held-out gap (:func:`~urva_exudyn.diagnosis.gap.balanced_gap`) without and with it,
+        dB: the decision's gap.
+    heldout_by_sensor_before, heldout_by_sensor_after : mapping of str to float
+        Held-out gap of each sensor without and with it, dB.
+    vetoed : bool
+        True when the effect acts on the source and makes a matching sensor worse (:func:`vetoed`).
+    """
 
     effect: str
     stage: str
@@ -180,17 +139,38 @@ class EffectFit:
     evaluations: int
     uncertainty: Mapping[str, float] | None = None
     note: str = ""
+    heldout_balanced_before: float = math.nan
+    heldout_balanced_after: float = math.nan
+    heldout_by_sensor_before: Mapping[str, float] = field(default_factory=dict)
+    heldout_by_sensor_after: Mapping[str, float] = field(default_factory=dict)
+    vetoed: bool = False
 
     @property
     def heldout_reduction_db(self) -> float:
+        """Held-out scalar gap before minus after, dB."""
         return self.heldout_gap_before - self.heldout_gap_after
 
+    @property
+    def decision_before(self) -> float:
+        """The decision's held-out gap without the effect, dB (sensor-balanced; the scalar one if unknown)."""
+        return self.heldout_gap_before if math.isnan(self.heldout_balanced_before) else self.heldout_balanced_before
+
+    @property
+    def decision_after(self) -> float:
+        """The decision's held-out gap with the effect, dB."""
+        return self.heldout_gap_after if math.isnan(self.heldout_balanced_after) else self.heldout_balanced_after
+
     def to_json(self) -> dict:
+        """The fit as a JSON-ready dict (the keys of ``ranking`` in ``diagnosis.json``)."""
         out = {"effect": self.effect, "stage": self.stage, "parameters": dict(self.parameters),
                "gap_before": self.gap_before, "gap_after": self.gap_after,
                "heldout_gap_before": self.heldout_gap_before, "heldout_gap_after": self.heldout_gap_after,
                "heldout_reduction_db": self.heldout_reduction_db, "derived": dict(self.derived),
-               "evaluations": self.evaluations}
+               "heldout_balanced_gap_before": self.decision_before,
+               "heldout_balanced_gap_after": self.decision_after,
+               "heldout_gap_by_sensor_before": dict(self.heldout_by_sensor_before),
+               "heldout_gap_by_sensor_after": dict(self.heldout_by_sensor_after),
+               "vetoed": self.vetoed, "evaluations": self.evaluations}
         if self.uncertainty is not None:
             out["parameters_std"] = dict(self.uncertainty)
         if self.note:
@@ -202,11 +182,36 @@ class _Budget(Exception):
     pass
 
 
+def _base_gaps(ev: Evaluator, fit_runs, heldout_runs, under=None) -> dict:
+    effect, values = under if under is not None else (NONE, {})
+    held = ev.gaps(effect, values, heldout_runs)
+    return {"fit": scalar_gap(ev.gaps(effect, values, fit_runs)), "heldout": scalar_gap(held),
+            "balanced": balanced_gap(held), "by_sensor": sensor_gaps(held)}
+
+
 def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_runs: Sequence[int], *,
                max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, base: Mapping | None = None) -> EffectFit:
-    """Fit ``effect`` on ``fit_runs`` and judge it on ``heldout_runs`` (module docstring)."""
-    base = base or {"fit": scalar_gap(ev.gaps(NONE, {}, fit_runs)),
-                    "heldout": scalar_gap(ev.gaps(NONE, {}, heldout_runs))}
+    """Fit ``effect`` on ``fit_runs`` and judge it on ``heldout_runs`` (module docstring).
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    effect : Effect
+        The effect (prepared on the fitted runs).
+    fit_runs, heldout_runs : sequence of int
+        Indices of the fitted and the held-out runs.
+    max_evaluations : int, optional
+        Model evaluations of the least-squares refinement (default ``4 (n + 1)``).
+    base : mapping, optional
+        The gaps without the effect (``fit``, ``heldout``, ``balanced``, ``by_sensor``; computed if not given).
+
+    Returns
+    -------
+    EffectFit
+        The fit, with ``vetoed`` set by :func:`vetoed`.
+    """
+    base = base or _base_gaps(ev, fit_runs, heldout_runs)
     start = ev.evaluations
     best_values, best_gap = effect.defaults(), math.inf
     if effect.parameters:
@@ -218,12 +223,6 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
         if free:
             budget = 4 * (len(free) + 1) if max_evaluations is None else int(max_evaluations)
             state = {"values": best_values, "gap": best_gap, "left": budget}
-
-            def values_of(u):
-                v = dict(state["values"])
-                v.update({p.name: p.from_unit(x) for p, x in zip(free, u)})
-                return v
-
             fixed = dict(best_values)
 
             def fun(u):
@@ -247,17 +246,68 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
             best_values, best_gap = state["values"], state["gap"]
     else:
         best_gap = scalar_gap(ev.gaps(effect, {}, fit_runs))
-    held = scalar_gap(ev.gaps(effect, best_values, heldout_runs))
-    return EffectFit(effect=effect.name, stage=effect.stage, parameters=best_values,
-                     derived=effect.derived(best_values, ev.models[fit_runs[0]]), gap_before=base["fit"],
-                     gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=held,
-                     evaluations=ev.evaluations - start)
+    held_gaps = ev.gaps(effect, best_values, heldout_runs)
+    by_sensor = sensor_gaps(held_gaps)
+    fit = EffectFit(effect=effect.name, stage=effect.stage, parameters=best_values,
+                    derived=effect.derived(best_values, ev.models[fit_runs[0]]), gap_before=base["fit"],
+                    gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=scalar_gap(held_gaps),
+                    evaluations=ev.evaluations - start, heldout_balanced_before=base["balanced"],
+                    heldout_balanced_after=balanced_gap(held_gaps), heldout_by_sensor_before=dict(base["by_sensor"]),
+                    heldout_by_sensor_after=by_sensor)
+    worse = vetoed(fit)
+    if worse:
+        fit = EffectFit(**{**fit.__dict__, "vetoed": True,
+                           "note": f"vetoed: it acts on the source but makes {worse} worse, which matches without it"})
+    return fit
+
+
+def vetoed(fit: EffectFit) -> str:
+    """The matching sensors that a source effect makes worse ('' when none, or not a source effect).
+
+    A sensor matches when its held-out gap without the effect is at most :data:`MATCH_DB`; it is made
+    worse when its held-out gap grows by more than ``max(VETO_MIN_DB, VETO_RELATIVE x gap)``.
+
+    Parameters
+    ----------
+    fit : EffectFit
+        A fitted effect.
+
+    Returns
+    -------
+    str
+        The sensors with their gaps before -> after (dB), comma-separated; '' when not vetoed.
+    """
+    if fit.stage != "source":
+        return ""
+    worse = []
+    for sensor, before in fit.heldout_by_sensor_before.items():
+        after = fit.heldout_by_sensor_after.get(sensor, before)
+        if before <= MATCH_DB and after - before > max(VETO_MIN_DB, VETO_RELATIVE * before):
+            worse.append(f"{sensor} ({before:.2f} -> {after:.2f} dB)")
+    return ", ".join(worse)
 
 
 def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, float],
                           fit_runs: Sequence[int]) -> dict[str, float]:
     """Standard deviations of the continuous parameters from the Jacobian (module docstring), or the
-    effect's own (:meth:`~urva_exudyn.diagnosis.effects.Effect.own_uncertainty`) where it estimates them."""
+    effect's own (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`) where it estimates them.
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    effect : Effect
+        The fitted effect.
+    values : mapping of str to float
+        Its fitted parameters (SI units).
+    fit_runs : sequence of int
+        Indices of the fitted runs.
+
+    Returns
+    -------
+    dict of str to float
+        Parameter name -> standard deviation, in the parameter's unit (inf where the Jacobian is singular).
+    """
     own = effect.own_uncertainty(values)
     if own is not None:
         return own
@@ -286,8 +336,63 @@ def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, fl
 
 
 @dataclass(frozen=True)
+class Combination:
+    """The effects accepted together by forward selection, with the held-out gap after each step.
+
+    Attributes
+    ----------
+    effects : tuple of EffectFit
+        The accepted effects in the order accepted (empty for ``none``); the second one's fit is that on
+        top of the first.
+    steps : tuple of dict
+        ``{"effects": [...], "heldout_gap": dB, "heldout_balanced_gap": dB}`` for the base model and after
+        each accepted effect.
+    tried : tuple of EffectFit
+        The second effects fitted on top of the first, best first.
+    """
+
+    effects: tuple = ()
+    steps: tuple = ()
+    tried: tuple = ()
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of the accepted effects."""
+        return tuple(f.effect for f in self.effects)
+
+    def to_json(self) -> dict:
+        """``combination`` of ``diagnosis.json``."""
+        return {"effects": [{"effect": f.effect, "parameters": dict(f.parameters),
+                             **({"parameters_std": dict(f.uncertainty)} if f.uncertainty is not None else {})}
+                            for f in self.effects],
+                "steps": [dict(s) for s in self.steps],
+                "tried": [{"effect": f.effect, "parameters": dict(f.parameters),
+                           "heldout_balanced_gap_after": f.decision_after, "vetoed": f.vetoed} for f in self.tried]}
+
+
+@dataclass(frozen=True)
 class Ranking:
-    """Fitted effects best first (``none`` among them), the decision and its threshold."""
+    """Fitted effects best first (``none`` among them), the decision and its threshold.
+
+    Attributes
+    ----------
+    fits : tuple of EffectFit
+        Best first: the winner (or ``none``), then the others by held-out gap.
+    winner : str
+        The accepted effect, or ``none``.
+    threshold_db : float
+        The reduction of the held-out gap an effect must reach, dB.
+    noise_gap_db : float
+        The noise gap (:func:`~urva_exudyn.diagnosis.gap.noise_gap_db`), dB.
+    fit_runs, heldout_runs : tuple of str
+        Names of the fitted and held-out runs.
+    heldout_is_fit : bool
+        True when nothing could be held out (one run).
+    effects : mapping of str to Effect
+        The effects as fitted (:meth:`Effect.prepared` on the fitted runs), by name.
+    combination : Combination
+        The forward selection's result.
+    """
 
     fits: tuple[EffectFit, ...]
     winner: str
@@ -296,43 +401,166 @@ class Ranking:
     fit_runs: tuple[str, ...]
     heldout_runs: tuple[str, ...]
     heldout_is_fit: bool
-    #: the effects as fitted (:meth:`Effect.prepared` on the fitted runs), by name
     effects: Mapping[str, Effect] = field(default_factory=dict)
+    combination: Combination = field(default_factory=Combination)
+
+
+def threshold_db(base_heldout: float, noise_db: float) -> float:
+    """The reduction an effect must reach: ``max(MIN_REDUCTION_DB, MIN_RELATIVE_REDUCTION G, NOISE_FACTOR G_noise)``.
+
+    Parameters
+    ----------
+    base_heldout : float
+        The decision's held-out gap of the base model, dB.
+    noise_db : float
+        The noise gap, dB.
+
+    Returns
+    -------
+    float
+        The threshold, dB.
+    """
+    return max(MIN_REDUCTION_DB, MIN_RELATIVE_REDUCTION * base_heldout, NOISE_FACTOR * noise_db)
 
 
 def decide(fits: Sequence[EffectFit], base_heldout: float, noise_db: float) -> tuple[list[EffectFit], str, float]:
-    """Rank by held-out gap (``none`` included at the base gap); the winner, or ``none`` (module docstring)."""
-    threshold = max(MIN_REDUCTION_DB, MIN_RELATIVE_REDUCTION * base_heldout, NOISE_FACTOR * noise_db)
-    ranked = sorted(fits, key=lambda f: f.heldout_gap_after)
-    best = ranked[0] if ranked else None
-    if best is None or best.effect == "none" or best.heldout_reduction_db < threshold:
-        none = next(f for f in fits if f.effect == "none")
-        ranked = [none] + [f for f in ranked if f.effect != "none"]
-        return ranked, "none", threshold
-    return ranked, best.effect, threshold
+    """Rank by the decision's held-out gap (``none`` included at the base gap); the winner, or ``none``.
+
+    The winner is the best effect that is not vetoed (:func:`vetoed`) and shrinks the held-out gap by at
+    least :func:`threshold_db`.
+
+    Parameters
+    ----------
+    fits : sequence of EffectFit
+        The fits, ``none`` among them.
+    base_heldout : float
+        The decision's held-out gap of the base model, dB.
+    noise_db : float
+        The noise gap, dB.
+
+    Returns
+    -------
+    (list of EffectFit, str, float)
+        The fits best first (the winner, or ``none``, first), the winner's name and the threshold (dB).
+    """
+    threshold = threshold_db(base_heldout, noise_db)
+    ranked = sorted(fits, key=lambda f: f.decision_after)
+    best = next((f for f in ranked if f.effect != "none" and not f.vetoed), None)
+    if best is None or best.decision_before - best.decision_after < threshold:
+        best = next(f for f in fits if f.effect == "none")
+    return [best] + [f for f in ranked if f is not best], best.effect, threshold
+
+
+def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects: Mapping[str, Effect],
+                      fit_runs: Sequence[int], held_runs: Sequence[int], threshold: float, *,
+                      max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS,
+                      candidates: int | None = COMBINE_CANDIDATES) -> Combination:
+    """After the best single effect, fit the next ones on top of it; accept the best pair only if it
+    shrinks the held-out gap by ``threshold`` again (and is not vetoed).
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    ranking_fits : sequence of EffectFit
+        The single-effect fits, the winner first.
+    effects : mapping of str to Effect
+        The prepared effects by name.
+    fit_runs, held_runs : sequence of int
+        Indices of the fitted and held-out runs.
+    threshold : float
+        The reduction each step must reach, dB.
+    max_evaluations : int, optional
+        Model evaluations of each refinement.
+    candidates : int, optional
+        Fit only this many runners-up (by their single held-out gap) on top; None: all.
+
+    Returns
+    -------
+    Combination
+        The accepted effects and the gap after each step.
+    """
+    first = ranking_fits[0]
+    base = {"effects": [], "heldout_gap": first.heldout_gap_before, "heldout_balanced_gap": first.decision_before}
+    if first.effect == "none":
+        return Combination((), (base,), ())
+    steps = [base, {"effects": [first.effect], "heldout_gap": first.heldout_gap_after,
+                    "heldout_balanced_gap": first.decision_after}]
+    under = (effects[first.effect], dict(first.parameters))
+    others = [f for f in ranking_fits[1:] if f.effect not in ("none", first.effect) and f.effect in effects]
+    if candidates is not None:
+        others = others[:candidates]
+    start = _base_gaps(ev, fit_runs, held_runs, under)
+    tried = []
+    for f in others:
+        top = OnTop.of(under[0], under[1], effects[f.effect])
+        fit = fit_effect(ev, top, fit_runs, held_runs, max_evaluations=max_evaluations, base=start)
+        tried.append(fit)
+    tried.sort(key=lambda f: f.decision_after)
+    accepted = [first]
+    best = next((f for f in tried if not f.vetoed), None)
+    if best is not None and first.decision_after - best.decision_after >= threshold:
+        std = parameter_uncertainty(ev, OnTop.of(under[0], under[1], effects[best.effect]), best.parameters,
+                                    fit_runs)
+        best = EffectFit(**{**best.__dict__, "uncertainty": std})
+        accepted.append(best)
+        steps.append({"effects": [first.effect, best.effect], "heldout_gap": best.heldout_gap_after,
+                      "heldout_balanced_gap": best.decision_after})
+    return Combination(tuple(accepted), tuple(steps), tuple(tried))
 
 
 def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
-                 max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, progress=None) -> Ranking:
-    """Fit every effect, rank by held-out gap, decide (module docstring)."""
+                 max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, progress=None,
+                 combine: bool = True, candidates: int | None = COMBINE_CANDIDATES) -> Ranking:
+    """Fit every effect, rank by held-out gap, decide, then try a second effect on top (module docstring).
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    effects : sequence of Effect
+        The candidates.
+    max_evaluations : int, optional
+        Model evaluations of each refinement.
+    progress : tqdm, optional
+        Updated once per effect fitted.
+    combine : bool
+        Run the forward selection (:func:`forward_selection`).
+    candidates : int, optional
+        Runners-up fitted on top of the winner (None: all).
+
+    Returns
+    -------
+    Ranking
+        The fits best first, the decision, the combination.
+    """
     fit_runs, held_runs = split_runs(ev.runs)
-    base_fit = ev.gaps(NONE, {}, fit_runs)
-    base_held = ev.gaps(NONE, {}, held_runs)
-    base = {"fit": scalar_gap(base_fit), "heldout": scalar_gap(base_held)}
-    noise = noise_gap_db(base_fit + base_held)
-    fits = [EffectFit("none", "none", {}, {}, base["fit"], base["fit"], base["heldout"], base["heldout"], 0)]
+    base = _base_gaps(ev, fit_runs, held_runs)
+    base_gaps = ev.gaps(NONE, {}, fit_runs) + ev.gaps(NONE, {}, held_runs)
+    noise = noise_gap_db(base_gaps)
+    fits = [EffectFit("none", "none", {}, {}, base["fit"], base["fit"], base["heldout"], base["heldout"], 0,
+                      heldout_balanced_before=base["balanced"], heldout_balanced_after=base["balanced"],
+                      heldout_by_sensor_before=dict(base["by_sensor"]),
+                      heldout_by_sensor_after=dict(base["by_sensor"]))]
     prepared = {NONE.name: NONE}
     for e in effects:
         e = e.prepared(ev, fit_runs)
         prepared[e.name] = e
-        fits.append(fit_effect(ev, e, fit_runs, held_runs, max_evaluations=max_evaluations, base=base))
+        fit = fit_effect(ev, e, fit_runs, held_runs, max_evaluations=max_evaluations, base=base)
+        if e.name == "rail_roughness" and not ev.has_vehicle_sensor:
+            fit = EffectFit(**{**fit.__dict__, "note": "; ".join(n for n in (fit.note, ROUGHNESS_WITHOUT_VEHICLE_SENSOR)
+                                                                  if n)})
+        fits.append(fit)
         if progress is not None:
             progress.update(1)
-    ranked, winner, threshold = decide(fits, base["heldout"], noise)
+    ranked, winner, threshold = decide(fits, base["balanced"], noise)
     if winner != "none":
         top = ranked[0]
         std = parameter_uncertainty(ev, prepared[top.effect], top.parameters, fit_runs)
         ranked[0] = EffectFit(**{**top.__dict__, "uncertainty": std})
+    combination = (forward_selection(ev, ranked, prepared, fit_runs, held_runs, threshold,
+                                     max_evaluations=max_evaluations, candidates=candidates)
+                   if combine else Combination((ranked[0],) if winner != "none" else (), (), ()))
     names = tuple(ev.runs[i].name for i in fit_runs), tuple(ev.runs[i].name for i in held_runs)
     return Ranking(tuple(ranked), winner, threshold, noise, names[0], names[1], set(fit_runs) == set(held_runs),
-                   prepared)
+                   prepared, combination)

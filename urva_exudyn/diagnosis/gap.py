@@ -66,6 +66,8 @@ DEFAULT_BANDS_HZ = (16.0, 500.0)
 MIN_WINDOW_S = 0.02
 SHORTEST_WINDOW_S = 0.002
 WINDOW_NAMES = ("before", "contact_leading", "between", "contact_trailing", "decay")
+#: a cell where the model holds less than this fraction of the measured energy: the model predicts none there
+SILENT_FRACTION = 0.01
 
 
 @dataclass(frozen=True)
@@ -98,35 +100,92 @@ class RunGap:
         return tuple(w.name for w in self.windows)
 
 
+def wheel_groups(phase_times_s: Sequence[np.ndarray | None], *, min_window_s: float = MIN_WINDOW_S
+                 ) -> list[tuple[float, float]]:
+    """The contact spans of the wheel groups: wheels whose contact windows overlap or lie closer than
+    ``min_window_s`` form one group (e.g. the two wheels of an axle, or wheels of a bogie at speed).
+
+    Parameters
+    ----------
+    phase_times_s : sequence of array (4,) or None
+        The four contact phase times (paper Figure 11) of each contact wheel, in s; None for a wheel
+        that does not meet the step.
+    min_window_s : float
+        Shortest contact window, in s.
+
+    Returns
+    -------
+    list of (float, float)
+        (start, end) of each group's contact window, in time order, in s.
+    """
+    spans = sorted((float(p[0]), max(float(p[3]), float(p[0]) + min_window_s))
+                   for p in phase_times_s if p is not None)
+    groups: list[list[float]] = []
+    for start, end in spans:
+        if groups and start < groups[-1][1] + min_window_s:
+            groups[-1][1] = max(groups[-1][1], end)
+        else:
+            groups.append([start, end])
+    return [(a, b) for a, b in groups]
+
+
+def _contact_names(n: int) -> list[str]:
+    if n == 1:
+        return ["contact_leading"]
+    return ["contact_leading"] + [f"contact_{k}" for k in range(2, n)] + ["contact_trailing"]
+
+
 def phase_windows(time_s: np.ndarray, phase_times_s: Sequence[np.ndarray | None], *,
-                  min_window_s: float = MIN_WINDOW_S) -> tuple[Window, ...]:
-    """The time windows of a record (module docstring) from the contact phase times of the
-    leading wheel and, if given, the trailing wheel (each the four phase times of Figure 11)."""
-    t0, t1 = float(time_s[0]), float(time_s[-1]) + float(time_s[1] - time_s[0])
-    phases = [p for p in phase_times_s if p is not None and float(p[0]) < t1]
-    if not phases:
-        return (Window("decay", t0, t1),)
-    windows: list[Window] = []
-    lead = phases[0]
-    cursor = t0
-    windows.append(Window("before", t0, float(lead[0])))
-    lead_end = max(float(lead[3]), float(lead[0]) + min_window_s)
-    windows.append(Window("contact_leading", float(lead[0]), lead_end))
-    cursor = lead_end
-    if len(phases) > 1:
-        trail = phases[1]
-        if float(trail[0]) > cursor:
-            windows.append(Window("between", cursor, float(trail[0])))
-        start = max(cursor, float(trail[0]))
-        end = max(float(trail[3]), start + min_window_s)
-        windows.append(Window("contact_trailing", start, end))
-        cursor = end
-    windows.append(Window("decay", cursor, t1))
+                  min_window_s: float = MIN_WINDOW_S,
+                  simulated_s: tuple[float, float] | None = None) -> tuple[Window, ...]:
+    """The time windows of a record (module docstring).
+
+    Parameters
+    ----------
+    time_s : array
+        The record's uniform time axis, in s (simulation's clock).
+    phase_times_s : sequence of array (4,) or None
+        The four contact phase times of each contact wheel (leading first), in s.
+    min_window_s : float
+        Shortest contact window, in s.
+    simulated_s : (float, float), optional
+        The simulated span, in s: outside it the windows are ``unsimulated_before`` and
+        ``unsimulated_after`` (the model silent there); default: the whole record is simulated.
+
+    Returns
+    -------
+    tuple of Window
+        ``before``, then each wheel group's contact (``contact_leading``, ``contact_2`` ...,
+        ``contact_trailing``) with ``between`` (one gap) or ``between_1`` ... (several) between
+        them, then ``decay``; windows the record does not reach or shorter than 2 ms are left out.
+    """
+    dt = float(time_s[1] - time_s[0])
+    t0, t1 = float(time_s[0]), float(time_s[-1]) + dt
+    s0, s1 = (t0, t1) if simulated_s is None else (max(t0, float(simulated_s[0])),
+                                                    min(t1, float(simulated_s[1]) + dt))
+    groups = [g for g in wheel_groups(phase_times_s, min_window_s=min_window_s) if g[0] < s1]
+    windows: list[Window] = [Window("unsimulated_before", t0, s0)]
+    if not groups:
+        windows.append(Window("decay", s0, s1))
+    else:
+        names = _contact_names(len(groups))
+        windows.append(Window("before", s0, groups[0][0]))
+        cursor = groups[0][0]
+        for k, ((start, end), name) in enumerate(zip(groups, names)):
+            start = max(cursor, start)
+            if k:
+                between = "between" if len(groups) == 2 else f"between_{k}"
+                windows.append(Window(between, cursor, start))
+            windows.append(Window(name, start, max(end, start + min_window_s)))
+            cursor = max(end, start + min_window_s)
+        windows.append(Window("decay", cursor, s1))
+    windows.append(Window("unsimulated_after", s1, t1))
     out = []
     for w in windows:
-        start, end = max(w.start_s, t0), min(w.end_s, t1)
-        if end - start >= SHORTEST_WINDOW_S:
-            out.append(Window(w.name, start, end))
+        lo = max(w.start_s, t0 if w.name.startswith("unsimulated") else s0)
+        hi = min(w.end_s, t1 if w.name.startswith("unsimulated") else s1)
+        if hi - lo >= SHORTEST_WINDOW_S:
+            out.append(Window(w.name, lo, hi))
     return tuple(out)
 
 
@@ -162,11 +221,33 @@ def band_energies(x: np.ndarray, rate_hz: float, time_s: np.ndarray, windows: Se
 
 
 def run_gap(aligned, phase_times_s: Sequence[np.ndarray | None], *, run: str = "",
-            bands_hz: tuple[float, float] = DEFAULT_BANDS_HZ, min_window_s: float = MIN_WINDOW_S) -> RunGap:
-    """The cells of one aligned run (module docstring)."""
+            bands_hz: tuple[float, float] = DEFAULT_BANDS_HZ, min_window_s: float = MIN_WINDOW_S,
+            simulated_s: tuple[float, float] | None = None) -> RunGap:
+    """The cells of one aligned run (module docstring).
+
+    Parameters
+    ----------
+    aligned : Aligned
+        Simulation and measurement of the run on one grid.
+    phase_times_s : sequence of array (4,) or None
+        Contact phase times of the wheels, leading first, in s (simulation's clock).
+    run : str
+        The run's name.
+    bands_hz : (float, float)
+        Range of the one-third-octave bands, in Hz.
+    min_window_s : float
+        Shortest contact window, in s.
+    simulated_s : (float, float), optional
+        The simulated span, in s (outside it: ``unsimulated_*`` windows).
+
+    Returns
+    -------
+    RunGap
+        The run's cells.
+    """
     channels = tuple(aligned.meas)
     bands = third_octave_bands(*bands_hz)
-    windows = phase_windows(aligned.time_s, phase_times_s, min_window_s=min_window_s)
+    windows = phase_windows(aligned.time_s, phase_times_s, min_window_s=min_window_s, simulated_s=simulated_s)
     sim = np.vstack([aligned.sim[c] for c in channels])
     meas = np.vstack([aligned.meas[c] for c in channels])
     e_sim = band_energies(sim, aligned.rate_hz, aligned.time_s, windows, bands)
@@ -275,10 +356,19 @@ class GapMap:
     top_cells: tuple[Cell, ...]
     path: Mapping[str, object]
     noise_gap_db: float
+    silent_share: float = 0.0
+    balanced_gap: float = 0.0
+
+    @property
+    def silent_text(self) -> str:
+        """``"x % of the measured energy lies where the model predicts none"``."""
+        return f"{100 * self.silent_share:.1f} % of the measured energy lies where the model predicts none"
 
     def to_json(self) -> dict:
+        """The map as JSON-ready dicts and lists (NaN as null)."""
         return {
-            "gap_db": self.gap, "noise_gap_db": self.noise_gap_db,
+            "gap_db": self.gap, "balanced_gap_db": self.balanced_gap, "noise_gap_db": self.noise_gap_db,
+            "silent_share": self.silent_share, "silent_text": self.silent_text,
             "sensors": list(self.sensors), "windows": list(self.windows),
             "bands_hz": [float(b) for b in self.band_hz],
             "map_db": _nan_to_none(np.round(self.gap_db, 3)),
@@ -304,7 +394,7 @@ def gap_map(gaps: Sequence[RunGap], *, ground_distance_m: Mapping[str, float] | 
     in it are vehicle (source) sensors.
     """
     sensors = tuple(dict.fromkeys(c for g in gaps for c in g.channels))
-    windows = tuple(n for n in WINDOW_NAMES if any(n in g.window_names for g in gaps))
+    windows = window_order(gaps)
     bands = gaps[0].bands
     shape = (len(sensors), len(windows), bands.centre_hz.size)
     num, den, res = np.zeros(shape), np.zeros(shape), np.zeros(shape)
@@ -328,7 +418,98 @@ def gap_map(gaps: Sequence[RunGap], *, ground_distance_m: Mapping[str, float] | 
     path = along_path(gaps, sensors, distances)
     return GapMap(sensors=sensors, windows=windows, band_hz=bands.nominal_hz, gap_db=mean, share=share,
                   gap=scalar_gap(gaps), by_sensor=by_sensor, top_cells=top_cells, path=path,
-                  noise_gap_db=noise_gap_db(gaps) if noise_db is None else noise_db)
+                  noise_gap_db=noise_gap_db(gaps) if noise_db is None else noise_db,
+                  silent_share=silent_share(gaps), balanced_gap=balanced_gap(gaps))
+
+
+def window_order(gaps: Sequence[RunGap]) -> tuple[str, ...]:
+    """The window names of all runs in time order (each run's windows are in time order; runs with more
+    wheel groups or unsimulated spans add their names where they fall).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    tuple of str
+        Every window name once.
+    """
+    order: list[str] = []
+    for g in gaps:
+        previous = None
+        for name in g.window_names:
+            if name not in order:
+                order.insert(order.index(previous) + 1 if previous is not None else 0, name)
+            previous = name
+    return tuple(order)
+
+
+def silent_share(gaps: Sequence[RunGap], channels: Sequence[str] | None = None) -> float:
+    """Share of the measured energy in cells where the model predicts none (less than
+    :data:`SILENT_FRACTION` of the measured energy, outside the simulated span included).
+
+    Each channel of each run counts alike: the share is the mean over channels of the measured energy
+    in such cells over the channel's measured energy.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    channels : sequence of str, optional
+        Only these channels.
+
+    Returns
+    -------
+    float
+        The share, 0 to 1.
+    """
+    shares = []
+    for g in gaps:
+        for i, c in enumerate(g.channels):
+            if channels is not None and c not in channels:
+                continue
+            e_meas, e_sim = g.meas_energy[i], g.sim_energy[i]
+            total = float(e_meas.sum())
+            if total > 0:
+                shares.append(float(e_meas[e_sim < SILENT_FRACTION * e_meas].sum()) / total)
+    return float(np.mean(shares)) if shares else 0.0
+
+
+def sensor_gaps(gaps: Sequence[RunGap]) -> dict[str, float]:
+    """The scalar gap of each sensor over the runs, in dB.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    dict of str to float
+        Sensor name -> :func:`scalar_gap` over its cells, dB.
+    """
+    sensors = dict.fromkeys(c for g in gaps for c in g.channels)
+    return {s: scalar_gap(gaps, [s]) for s in sensors}
+
+
+def balanced_gap(gaps: Sequence[RunGap]) -> float:
+    """The sensor-balanced gap: RMS over sensors of each sensor's scalar gap, in dB (every sensor weighs
+    the same, whatever its energy: the decision's gap).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    float
+        ``sqrt(mean_s G_s^2)``, dB.
+    """
+    values = list(sensor_gaps(gaps).values())
+    return float(np.sqrt(np.mean(np.square(values)))) if values else 0.0
 
 
 #: a path stage whose gap is below this (dB) holds no gap of its own

@@ -105,9 +105,16 @@ class RunModel:
 
     def __getstate__(self):
         state = dict(self.__dict__)
-        state["_passbys"] = {k: v for k, v in self._passbys.items() if k == ("none",)}   # keep the base pass-by
+        keep = {("none",)} | getattr(self, "_keep", set())      # the base pass-by, and those kept
+        state["_passbys"] = {k: v for k, v in self._passbys.items() if k in keep}
         state["_records"] = {}
         return state
+
+    def keep_passby(self, key) -> None:
+        """Keep the pass-by cached under ``key`` when the model goes to a worker process."""
+        if not hasattr(self, "_keep"):
+            self._keep = set()
+        self._keep.add(key)
 
     # -- pass-bys
     def passby(self, key=("none",), *, scenario=None, profile=None, wheel_geometry=None):
@@ -164,6 +171,15 @@ class RunModel:
         if key not in self._records:
             self._records[key] = make()
         return self._records[key]
+
+    def has_passby(self, key) -> bool:
+        """Whether a pass-by is cached under ``key``."""
+        return key in self._passbys
+
+    def store_passby(self, key, passby) -> None:
+        """Cache a pass-by simulated elsewhere (a worker process) under ``key`` (counted as simulated)."""
+        self._passbys[key] = passby
+        self.passby_count += 1
 
     def has_record(self, key) -> bool:
         return key in self._records
@@ -257,9 +273,178 @@ class Effect:
 
 
 def record_job(model: RunModel, effect: "Effect", values: Mapping[str, float]) -> SimRecord:
-    """The record of one run with a pass-by effect (a task for a worker process)."""
+    """The record of one run with a pass-by effect (a task for a worker process).
+
+    Parameters
+    ----------
+    model : RunModel
+        The run's model.
+    effect : Effect
+        The effect.
+    values : mapping of str to float
+        Its parameter values (SI units).
+
+    Returns
+    -------
+    SimRecord
+        The run's simulated channels with the effect.
+    """
     return effect.apply(model, values)
+
+
+def base_passby_job(model: RunModel):
+    """The base pass-by of one run (a task for a worker process).
+
+    Parameters
+    ----------
+    model : RunModel
+        The run's model.
+
+    Returns
+    -------
+    PassBy
+        :func:`urva_exudyn.passby.simulate` of the run's scenario.
+    """
+    return simulate(model.scenario)
 
 
 #: the base model: no candidate effect
 NONE = Effect()
+
+
+# ---------------------------------------------------------------------------
+# two effects at once (forward selection)
+
+
+class StackedModel(RunModel):
+    """A run's model with one pass-by effect built in: its pass-by is the base pass-by, its scenario the
+    effect's, and further pass-bys keep the effect's inputs (wheel geometry, rail profile) unless they
+    give their own.
+
+    Parameters
+    ----------
+    model : RunModel
+        The run's model.
+    inputs : dict
+        The effect's keyword arguments of :meth:`RunModel.passby` (``scenario``, ``profile``, ``wheel_geometry``).
+    passby : PassBy
+        The pass-by with the effect.
+    """
+
+    def __init__(self, model: RunModel, inputs: dict, passby):
+        self.run = model.run
+        self.scenario = inputs.get("scenario") or model.scenario
+        self.ground_sensors, self.body_sensors = model.ground_sensors, model.body_sensors
+        self.receivers_xy_m = model.receivers_xy_m
+        self.inputs = {k: v for k, v in inputs.items() if k != "scenario"}
+        self._passbys = {("none",): passby}
+        self._records = {}
+        self.passby_count = 0
+
+    def passby(self, key=("none",), *, scenario=None, profile=None, wheel_geometry=None):
+        """The pass-by of ``scenario`` with the built-in effect's wheel geometry and rail profile where
+        none is given (see :meth:`RunModel.passby`)."""
+        if key not in self._passbys:
+            geometry = dict(self.inputs.get("wheel_geometry") or {})
+            geometry.update(wheel_geometry or {})
+            self._passbys[key] = simulate(scenario or self.scenario, profile=profile or self.inputs.get("profile"),
+                                          wheel_geometry=geometry or None)
+            self.passby_count += 1
+        return self._passbys[key]
+
+
+def _frozen(values: Mapping[str, float]) -> tuple:
+    return tuple(sorted((k, float(v)) for k, v in values.items()))
+
+
+@dataclass(frozen=True)
+class OnTop(Effect):
+    """Effect ``top`` added to a model that already holds ``under`` at fixed parameters.
+
+    Name, stage, parameters, grid and derived quantities are ``top``'s.  How the two combine:
+
+    * one or both need a pass-by: the pass-by effect is built into the model (:class:`StackedModel`:
+      ``under``'s pass-by, or ``top``'s for each of its parameter sets) and the other effect is applied
+      on it, so a soil effect acts on the pass-by of the source or track effect, and two pass-by
+      effects share one pass-by (the second one's scenario built on the first's);
+    * neither needs one (soil and record effects): their changes of the base record add,
+      ``r = r_top + r_under - r_base`` (linear in each, their interaction neglected).
+
+    Attributes
+    ----------
+    under : Effect
+        The effect already accepted.
+    under_values : tuple of (str, float)
+        Its parameter values (SI units), sorted by name.
+    top : Effect
+        The effect fitted on top.
+    """
+
+    under: Effect = None
+    under_values: tuple = ()
+    top: Effect = None
+
+    @classmethod
+    def of(cls, under: Effect, under_values: Mapping[str, float], top: Effect) -> "OnTop":
+        """``top`` on top of ``under`` at ``under_values``.
+
+        Parameters
+        ----------
+        under : Effect
+            The accepted effect.
+        under_values : mapping of str to float
+            Its parameter values (SI units).
+        top : Effect
+            The effect to fit on top.
+
+        Returns
+        -------
+        OnTop
+            The combined effect, named and parametrised as ``top``.
+        """
+        return cls(name=top.name, stage=top.stage, needs_passby=top.needs_passby or under.needs_passby,
+                   parameters=top.parameters, description=top.description, under=under,
+                   under_values=_frozen(under.check(under_values)), top=top)
+
+    @property
+    def refine(self) -> bool:
+        return self.top.refine
+
+    def grid(self, model: RunModel) -> list[dict]:
+        return self.top.grid(model)
+
+    def own_uncertainty(self, values):
+        return self.top.own_uncertainty(values)
+
+    def derived(self, values, model=None):
+        return self.top.derived(values, model)
+
+    def record_key(self, values):
+        return ("on_top", self.under.record_key(dict(self.under_values)), self.top.record_key(values))
+
+    def ensure_inner(self, model: RunModel) -> None:
+        """Simulate ``under``'s pass-by in ``model`` (kept when the model goes to a worker process)."""
+        if self.under.needs_passby:
+            self._stacked(model, self.under, dict(self.under_values))
+
+    @staticmethod
+    def _stacked(model: RunModel, inner: Effect, values: dict) -> StackedModel:
+        key = inner.record_key(values)
+        inputs = inner.passby_inputs(model, inner.check(values))
+        pb = model.passby(key, **inputs)
+        model.keep_passby(key)
+        return StackedModel(model, inputs, pb)
+
+    def apply(self, model: RunModel, values: Mapping[str, float]) -> SimRecord:
+        values = self.top.check(values)
+        return model.cached_record(self.record_key(values), lambda: self._combined(model, values))
+
+    def _combined(self, model: RunModel, values: dict) -> SimRecord:
+        under_values = dict(self.under_values)
+        if self.under.needs_passby:
+            return self.top.apply(self._stacked(model, self.under, under_values), values)
+        if self.top.needs_passby:
+            return self.under.apply(self._stacked(model, self.top, values), under_values)
+        top, under, base = self.top.apply(model, values), self.under.apply(model, under_values), NONE.apply(model, {})
+        signals = {k: top.signals[k] + under.signals[k] - base.signals[k] for k in base.signals}
+        return SimRecord(base.time_s, signals, base.quantities, base.phase_times_s)

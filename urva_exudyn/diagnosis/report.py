@@ -1,15 +1,22 @@
 """The diagnosis of a measurement: where the gap lies, which effect explains it, how much it shrinks.
 
 :func:`diagnose` reads nothing but the measurement and the base scenario; it
-aligns every run with the base model, maps the gap (:mod:`.gap`), fits every
-effect of the catalogue on some runs and judges it on the others
+simulates the whole span of every run and aligns it (:mod:`.evaluator`), maps
+the gap (:mod:`.gap`), fits every effect of the catalogue on some runs and
+judges it on the others, then tries a second effect on top of the first
 (:mod:`.fit`), and returns a :class:`Diagnosis`.  With ``out`` it writes
 (atomically) ``diagnosis.json`` (``where``, ``ranking`` best
 first of ``{effect, parameters, gap_before, gap_after, heldout_gap_after}``,
-plus ``verdict``, ``after`` (the map with the winning effect), ``runs`` and
-``timing``), ``report.md`` and the figures ``gap_map_before.png``,
-``gap_map_after.png`` and ``overlay_<run>.png`` (measurement, base model and
-improved model for every channel).
+``combination`` (the effects accepted together, their parameters and the
+gap after each step), plus ``verdict``, ``after`` (the map with the accepted
+effects), ``runs`` (with each run's simulated span) and ``timing``),
+``report.md`` and the figures ``gap_map_before.png``, ``gap_map_after.png``
+and ``overlay_<run>.png`` (measurement, base model and improved model for
+every channel).
+
+With ground sensors only (no vehicle sensor), the diagnosis still runs; the
+report says which effects it cannot tell apart without a vehicle sensor
+(:data:`NO_VEHICLE_SENSOR`), and ``rail_roughness`` falls back to band levels.
 """
 from __future__ import annotations
 
@@ -21,9 +28,39 @@ import numpy as np
 
 from .align import DEFAULT_BAND_HZ
 from .effects import CATALOGUE, EFFECTS
-from .model import NONE
-from .fit import DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, rank_effects
+from .model import NONE, OnTop
+from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, rank_effects
 from .gap import DEFAULT_BANDS_HZ, GapMap, gap_map, plot_gap_map
+
+__all__ = ["Diagnosis", "diagnose", "verdict_text", "write_diagnosis", "plot_overlay", "markdown_report",
+           "NO_VEHICLE_SENSOR", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "confused_with"]
+
+#: what ground sensors alone cannot tell apart (said in the report when no run has a vehicle sensor)
+NO_VEHICLE_SENSOR = (
+    "No run has a vehicle sensor, so the gap's place on the path cannot be told from the source side: "
+    "the source effects (wheel_flat, rail_roughness) and the track effects (voided_sleeper, track_stiffness) "
+    "all change the force the sleepers put into the ground and may be told apart only by their time "
+    "signature (a flat repeats every wheel revolution, a void acts where the wheels pass it, a stiffness "
+    "change everywhere); the ground sensors do tell the soil effects (soil_damping, soil_layer) apart from "
+    "them by the change from the nearest to the farthest sensor. An axle-box accelerometer on the motor wheel "
+    "would separate source from track.")
+
+
+def confused_with(name: str) -> str:
+    """What an effect cannot be told apart from, and what would separate them (the effect's
+    ``confused_with`` text; '' when it has none).
+
+    Parameters
+    ----------
+    name : str
+        The effect's name.
+
+    Returns
+    -------
+    str
+        The text.
+    """
+    return str(getattr(EFFECTS.get(name), "confused_with", "") or "")
 
 
 @dataclass(frozen=True)
@@ -47,6 +84,7 @@ class Diagnosis:
         return {
             "where": self.where.to_json(),
             "ranking": [f.to_json() for f in r.fits],
+            "combination": r.combination.to_json(),
             "verdict": {"effect": r.winner, "threshold_db": r.threshold_db, "noise_gap_db": r.noise_gap_db,
                         "heldout_gap_before": best.heldout_gap_before, "heldout_gap_after": best.heldout_gap_after,
                         "text": verdict_text(self)},
@@ -54,16 +92,62 @@ class Diagnosis:
             "runs": {"all": list(self.runs), "fit": list(r.fit_runs), "heldout": list(r.heldout_runs),
                      "heldout_is_fit": r.heldout_is_fit,
                      "shift_s": None if self.evaluator is None else
-                     {n: float(s) for n, s in zip(self.runs, self.evaluator.shift_s)}},
+                     {n: float(s) for n, s in zip(self.runs, self.evaluator.shift_s)},
+                     "simulated_span": None if self.evaluator is None else
+                     {n: (s.to_json() if s is not None else None) for n, s in zip(self.runs, self.evaluator.spans)},
+                     "vehicle_sensor": None if self.evaluator is None else self.evaluator.has_vehicle_sensor},
             "timing": dict(self.timing),
         }
 
 
 def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effects=None,
              band_hz: tuple[float, float] = DEFAULT_BAND_HZ, bands_hz: tuple[float, float] = DEFAULT_BANDS_HZ,
-             max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, plots: bool = True, progress: bool = False) -> Diagnosis:
-    """Diagnose the gap between ``measurement`` (a Measurement or its path) and ``scenario`` (a Scenario,
-    its path, or None for the built-in default); see the module docstring."""
+             max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, plots: bool = True, progress: bool = False,
+             scheduler: str | None = None, workers: int | None = None, whole_record: bool = True,
+             combine: bool = True, candidates: int | None = COMBINE_CANDIDATES) -> Diagnosis:
+    """Diagnose the gap between a measurement and the model (module docstring).
+
+    Parameters
+    ----------
+    measurement : Measurement or path
+        The measured runs (a folder of runs, one run, or a UFF file).
+    scenario : Scenario or path, optional
+        The base scenario (default: the built-in one).
+    out : path, optional
+        Write ``diagnosis.json``, ``report.md`` and the figures there.
+    effects : sequence of str or Effect, optional
+        The candidates (default: the whole catalogue).
+    band_hz : (float, float)
+        Comparison band of the alignment, Hz.
+    bands_hz : (float, float)
+        Range of the gap map's one-third-octave bands, Hz.
+    max_evaluations : int, optional
+        Model evaluations of each least-squares refinement.
+    plots : bool
+        Write the figures.
+    progress : bool
+        Show a progress bar.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:port``) for the pass-bys.
+    workers : int, optional
+        Local worker processes for the pass-bys (default: min(2, CPUs)).
+    whole_record : bool
+        Simulate the whole span of every run (default True).
+    combine : bool
+        Try a second effect on top of the first (forward selection).
+    candidates : int, optional
+        Runners-up tried on top of the winner (None: all).
+
+    Returns
+    -------
+    Diagnosis
+        Where, which, the combination, timing.
+
+    Raises
+    ------
+    InputError
+        For a bad measurement or scenario, an unknown effect, an unreachable scheduler.
+    """
     from ..measurement import Measurement, read_measurement
     from ..scenario import Scenario, load_scenario
     started = time.perf_counter()
@@ -71,7 +155,8 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
         scenario = load_scenario(scenario)
     if not isinstance(measurement, Measurement):
         measurement = read_measurement(measurement, base_conditions=scenario.conditions)
-    ev = Evaluator(measurement, scenario, band_hz=band_hz, bands_hz=bands_hz)
+    ev = Evaluator(measurement, scenario, band_hz=band_hz, bands_hz=bands_hz, scheduler=scheduler,
+                   workers=workers, whole_record=whole_record)
     t_base = time.perf_counter() - started
     all_runs = tuple(range(len(ev.runs)))
     base_gaps = ev.gaps(NONE, {}, all_runs)
@@ -82,12 +167,13 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
         from tqdm import tqdm
         bar = tqdm(total=len(chosen), desc="effects", unit="effect", leave=False)
     try:
-        ranking = rank_effects(ev, chosen, max_evaluations=max_evaluations, progress=bar)
+        ranking = rank_effects(ev, chosen, max_evaluations=max_evaluations, progress=bar, combine=combine,
+                               candidates=candidates)
         after = None
-        if ranking.winner != "none":
-            best = ranking.fits[0]
-            after = gap_map(ev.gaps(ranking.effects[best.effect], best.parameters, all_runs),
-                            ground_distance_m=ev.ground_distance_m(), noise_db=where.noise_gap_db)
+        improved = _improved(ranking)
+        if improved is not None:
+            after = gap_map(ev.gaps(*improved, all_runs), ground_distance_m=ev.ground_distance_m(),
+                            noise_db=where.noise_gap_db)
     finally:
         ev.close()
         if bar is not None:
@@ -101,11 +187,24 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
     return result
 
 
+def _improved(ranking: Ranking):
+    """(effect, values) of the accepted effects together, or None for ``none``."""
+    if ranking.winner == "none":
+        return None
+    accepted = ranking.combination.effects or (ranking.fits[0],)
+    first = accepted[0]
+    if len(accepted) == 1:
+        return ranking.effects[first.effect], first.parameters
+    second = accepted[1]
+    return OnTop.of(ranking.effects[first.effect], first.parameters, ranking.effects[second.effect]), second.parameters
+
+
 def verdict_text(d: Diagnosis) -> str:
     r = d.ranking
     cells = "; ".join(c.text() for c in d.where.top_cells[:3])
     text = f"The gap ({d.where.gap:.2f} dB over all runs) lies in {cells}. Along the path: {d.where.path['verdict']}."
     best = r.fits[0]
+    text += f" {d.where.silent_text[0].upper()}{d.where.silent_text[1:]}."
     if r.winner == "none":
         runner = next((f for f in r.fits if f.effect != "none"), None)
         text += (f" No candidate effect shrinks the held-out gap by the threshold of {r.threshold_db:.2f} dB"
@@ -116,8 +215,21 @@ def verdict_text(d: Diagnosis) -> str:
         text += (f" It is best explained by {best.effect} ({EFFECTS[best.effect].description}), with {params or 'no parameter'},"
                  f" which shrinks the held-out gap from {best.heldout_gap_before:.2f} dB to "
                  f"{best.heldout_gap_after:.2f} dB (fitted runs: {best.gap_before:.2f} -> {best.gap_after:.2f} dB).")
+        combo = r.combination.effects
+        if len(combo) > 1:
+            second = combo[1]
+            params2 = ", ".join(_fmt_param(k, v, (second.uncertainty or {}).get(k)) for k, v in second.parameters.items())
+            text += (f" A second effect on top of it, {second.effect} ({params2 or 'no parameter'}), shrinks the "
+                     f"held-out gap by the threshold again: {combo[0].decision_after:.2f} -> "
+                     f"{second.decision_after:.2f} dB (sensor-balanced).")
         if d.after is not None:
             text += f" What remains lies in {d.after.top_cells[0].text()}."
+        confusion = confused_with(best.effect)
+        if confusion:
+            text += f" {confusion}"
+    ev = d.evaluator
+    if ev is not None and not ev.has_vehicle_sensor:
+        text += " " + NO_VEHICLE_SENSOR
     return text
 
 
@@ -180,27 +292,69 @@ def plot_overlay(d: Diagnosis, i: int, path) -> None:
 
 
 def markdown_report(d: Diagnosis, figures) -> str:
+    """``report.md``: the verdict, where, which (the ranking and the combination), figures, cost.
+
+    Parameters
+    ----------
+    d : Diagnosis
+        The diagnosis.
+    figures : sequence of str
+        File names of the figures written next to it.
+
+    Returns
+    -------
+    str
+        The report in Markdown.
+    """
     r = d.ranking
     lines = ["# Diagnosis of the gap between model and measurement", "", verdict_text(d), "",
              "## Where", "",
-             f"Overall gap {d.where.gap:.2f} dB (energy-weighted RMS of the cell gaps, measured minus model); "
-             f"noise floor estimate {d.where.noise_gap_db:.2f} dB.", "",
+             f"Overall gap {d.where.gap:.2f} dB (energy-weighted RMS of the cell gaps, measured minus model; "
+             f"sensor-balanced {d.where.balanced_gap:.2f} dB); noise floor estimate {d.where.noise_gap_db:.2f} dB. "
+             f"{d.where.silent_text[0].upper()}{d.where.silent_text[1:]}.", "",
              "| sensor | gap (dB) | signed mean (dB) |", "| --- | --- | --- |"]
     for s, v in d.where.by_sensor.items():
         lines.append(f"| {s} | {v['gap_db']:.2f} | {v['signed_gap_db']:+.2f} |")
     lines += ["", "Cells holding most of the residual:", ""]
     lines += [f"- {c.text()}" for c in d.where.top_cells]
+    ev = d.evaluator
+    if ev is not None:
+        lines += ["", "Simulated span of each run (s, on the simulation's clock; the measured record in brackets):", ""]
+        for name, span in zip(d.runs, ev.spans):
+            if span is not None:
+                lines.append(f"- {name}: {span.start_s:.3f} to {span.end_s:.3f} "
+                             f"[{span.measured_start_s:.3f} to {span.measured_end_s:.3f}]"
+                             + (" (longer than the span limit: the model is silent on the rest)" if span.limited
+                                else ""))
     lines += ["", f"Along the path: {d.where.path['verdict']}.", "", "## Which", "",
               f"Fitted on runs {', '.join(r.fit_runs)}; judged on {', '.join(r.heldout_runs)}"
               + (" (a single run: nothing held out)" if r.heldout_is_fit else "") + ". "
-              f"An effect is accepted when it shrinks the held-out gap by at least {r.threshold_db:.2f} dB.", "",
-              "| rank | effect | stage | parameters | gap fitted before -> after (dB) | held-out after (dB) |",
-              "| --- | --- | --- | --- | --- | --- |"]
+              f"An effect is accepted when it shrinks the held-out gap (sensor-balanced: every sensor weighs "
+              f"the same) by at least {r.threshold_db:.2f} dB, and a source effect only if it makes no "
+              "matching sensor worse.", "",
+              "| rank | effect | stage | parameters | gap fitted before -> after (dB) | held-out after (dB) | "
+              "held-out balanced after (dB) | note |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for k, f in enumerate(r.fits, 1):
         params = ", ".join(_fmt_param(n, v, (f.uncertainty or {}).get(n)) for n, v in f.parameters.items())
         lines.append(f"| {k} | {f.effect} | {f.stage} | {params or '-'} | {f.gap_before:.2f} -> {f.gap_after:.2f} | "
-                     f"{f.heldout_gap_after:.2f} |")
-    lines += ["", f"Verdict: **{r.winner}**.", "", "## Figures", ""]
+                     f"{f.heldout_gap_after:.2f} | {f.decision_after:.2f} | {f.note or '-'} |")
+    combo = r.combination
+    if combo.steps:
+        lines += ["", "Forward selection (held-out gap after each step, sensor-balanced):", ""]
+        lines += [f"- {' + '.join(s['effects']) or 'base model'}: {s['heldout_balanced_gap']:.2f} dB"
+                  for s in combo.steps]
+        if combo.tried and len(combo.effects) < 2:
+            best = combo.tried[0]
+            lines.append(f"- no second effect shrinks it by {r.threshold_db:.2f} dB again (best on top: "
+                         f"{best.effect}, {best.decision_after:.2f} dB)")
+    texts = [(f.effect, confused_with(f.effect)) for f in r.fits if f.effect != "none"]
+    texts = [(n, t) for n, t in texts if t]
+    if texts:
+        lines += ["", "What each effect cannot be told apart from:", ""]
+        lines += [f"- {n}: {t}" for n, t in texts]
+    lines += ["", f"Verdict: **{r.winner}**" + (f" (with {' + '.join(combo.names)})" if len(combo.effects) > 1
+                                                else "") + ".", "", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in figures]
     lines += ["", f"Wall time {d.timing.get('wall_s', 0):.1f} s, {d.timing.get('passbys', 0)} pass-bys, "
                   f"{d.timing.get('evaluations', 0)} model evaluations.", ""]
