@@ -28,6 +28,23 @@ over effects (truth x diagnosis), the top-1 accuracy and the held-out gap
 reduction of each case.  The virtual measurements come from the same model
 as the diagnosis (apart from the noise, the time origin and the roughness
 realisation): the trial tests the diagnosis, not the model.
+
+Two options make the campaigns less kind:
+
+* ``mode="model_form_error"``: the campaign comes from a different model
+  than the one that diagnoses it (:func:`model_form_scenario`): railpad and
+  ballast stiffness and the soil's wave speeds off by 2-5 % each (random
+  sign), and the exact Lamb soil (``soil_model.green = "exact"``) against
+  the paper's law.  The diagnosis is not told; its ``none`` threshold must
+  hold on such data (a campaign whose only difference is this error must
+  not be pinned on an effect).  The truth records the errors.
+* ``realistic=True`` (:data:`REALISTIC`): whole-vehicle records (the
+  vehicle from :data:`REALISTIC_SETTLE_S` before the leading wheel meets the
+  step to :data:`REALISTIC_DECAY_S` after the trailing one has left it, the
+  records then cut by a random 0-0.2 s at the start), sensor noise of
+  1-2 % of each channel's peak, a slow drift on the ground channels (a
+  random walk low-passed below 1 Hz, 3 % of the channel's peak), written at
+  4096 Hz with time stamps printed to 1 us.
 """
 from __future__ import annotations
 
@@ -42,6 +59,11 @@ from ..errors import InputError
 from .effects import CATALOGUE, EFFECTS, RailRoughness
 from .model import RunModel
 
+__all__ = ["STANDARD_RUNS", "TRIAL_OVERRIDES", "RATE_HZ", "NOISE_FRACTION", "MODES", "REALISTIC_SETTLE_S",
+           "REALISTIC_DECAY_S", "REALISTIC_RATE_HZ", "REALISTIC_NOISE", "REALISTIC_DRIFT", "FORM_ERROR_RANGE", "DRAW",
+           "SENSORS", "sensors_for", "model_form_scenario", "realistic_scenario", "virtual_campaign", "CaseResult",
+           "TrialResult", "generate_case", "blind_trial"]
+
 STANDARD_RUNS = ((5.56, 1.45e8), (5.56, 1.3e7), (8.33, 1.45e8), (8.33, 1.3e7))
 #: short records: the leading wheel only (settle 0.3 m, 0.12 s), time step 1e-4 s (resolves 500 Hz,
 #: 1/20 of the contact time at 8.33 m/s)
@@ -49,6 +71,16 @@ TRIAL_OVERRIDES = {"simulation.settle_distance_m": 0.3, "simulation.duration_s":
                    "simulation.time_step_s": 1e-4}
 RATE_HZ = 2000.0
 NOISE_FRACTION = 0.005
+MODES = ("inverse", "model_form_error")
+#: realistic records: settle before the leading wheel meets the step and decay after the trailing wheel (s)
+REALISTIC_SETTLE_S = 0.6
+REALISTIC_DECAY_S = 0.5
+#: realistic records: sample rate (Hz), noise (fraction of each channel's peak), ground drift (fraction of peak)
+REALISTIC_RATE_HZ = 4096.0
+REALISTIC_NOISE = (0.01, 0.02)
+REALISTIC_DRIFT = 0.03
+#: model-form error: relative errors of pad stiffness, ballast stiffness and soil wave speeds, drawn in this range
+FORM_ERROR_RANGE = (0.02, 0.05)
 
 
 def _log_uniform(rng, a, b):
@@ -88,32 +120,130 @@ def sensors_for(scenario):
 SENSORS = ("motor_wheel_acc_z", "ground_vel_z_2m", "ground_vel_z_8m")
 
 
+def model_form_scenario(scenario, rng) -> tuple:
+    """The scenario of a model-form-error campaign and the errors drawn (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The diagnosis's base scenario.
+    rng : numpy.random.Generator
+        Draws the errors.
+
+    Returns
+    -------
+    (Scenario, dict)
+        The campaign's scenario, and the errors: ``pad_factor``, ``ballast_factor``, ``soil_speed_factor``
+        (dimensionless) and ``green``.
+    """
+    import dataclasses
+
+    def factor():
+        return float(1.0 + rng.uniform(*FORM_ERROR_RANGE) * (1 if rng.random() < 0.5 else -1))
+
+    errors = {"pad_factor": factor(), "ballast_factor": factor(), "soil_speed_factor": factor(), "green": "exact"}
+    track = scenario.track.scaled(k_pad_n_per_m=errors["pad_factor"], k_ballast_n_per_m=errors["ballast_factor"])
+    soil = scenario.soil
+    if hasattr(soil, "c_rayleigh_m_s"):
+        k = errors["soil_speed_factor"]
+        soil = dataclasses.replace(soil, c_p_m_s=soil.c_p_m_s * k, c_s_m_s=soil.c_s_m_s * k,
+                                   c_rayleigh_m_s=soil.c_rayleigh_m_s * k)
+    soil_model = dataclasses.replace(scenario.soil_model, green="exact")
+    return dataclasses.replace(scenario, track=track, soil=soil, soil_model=soil_model), errors
+
+
+def realistic_scenario(scenario):
+    """The scenario with whole-vehicle records (module docstring, :data:`REALISTIC_SETTLE_S`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario.
+
+    Returns
+    -------
+    Scenario
+        The same with ``simulation.duration_s`` unset, ``settle_distance_m`` and ``decay_time_s`` set.
+    """
+    import dataclasses
+    sim = dataclasses.replace(scenario.simulation, duration_s=None, decay_time_s=REALISTIC_DECAY_S,
+                              settle_distance_m=REALISTIC_SETTLE_S * scenario.conditions.speed_m_s)
+    return dataclasses.replace(scenario, simulation=sim)
+
+
+def _drift(rng, n: int, rate_hz: float, amplitude: float) -> np.ndarray:
+    """A slow drift: a random walk low-passed below 1 Hz, scaled to ``amplitude`` peak."""
+    from .align import band_limit
+    walk = np.cumsum(rng.normal(size=n))
+    walk -= walk.mean()
+    slow = band_limit(walk, rate_hz, (0.05, 0.5), taper_octaves=1.0)
+    slow += np.linspace(-1.0, 1.0, n) * float(np.std(slow) or 1.0)
+    return amplitude * slow / max(float(np.max(np.abs(slow))), 1e-300)
+
+
 def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, noise_fraction: float = NOISE_FRACTION,
-                     roughness_seed: int | None = None) -> list[str]:
-    """Simulate the standard runs with an effect and write them as a measurement into ``folder``."""
+                     roughness_seed: int | None = None, realistic: bool = False) -> list[str]:
+    """Simulate the standard runs with an effect and write them as a measurement into ``folder``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The campaign's scenario (for a model-form-error campaign: :func:`model_form_scenario`'s).
+    effect_name : str
+        The hidden effect (or ``none``).
+    values : dict
+        Its parameters (SI units).
+    folder : path
+        Where the runs are written.
+    rng : numpy.random.Generator
+        Noise, cuts, time origins.
+    noise_fraction : float
+        Sensor noise, fraction of each channel's peak (realistic: drawn in :data:`REALISTIC_NOISE` instead).
+    roughness_seed : int, optional
+        Realisation of ``rail_roughness``.
+    realistic : bool
+        Whole-vehicle records, drift, 4096 Hz, time stamps to 1 us (module docstring).
+
+    Returns
+    -------
+    list of str
+        The runs' names.
+    """
     from ..measurement import Run, write_measurement
     from .align import resample
     folder = Path(folder)
     effect = EFFECTS[effect_name]
     if effect_name == "rail_roughness":
         effect = RailRoughness(seed=int(roughness_seed if roughness_seed is not None else rng.integers(2, 10**6)))
+    rate = REALISTIC_RATE_HZ if realistic else RATE_HZ
+    if realistic:
+        noise_fraction = float(rng.uniform(*REALISTIC_NOISE))
     names = []
     for speed, kt in STANDARD_RUNS:
         sc = scenario.with_conditions(speed_m_s=speed, tyre_stiffness_n_per_m=kt)
+        if realistic:
+            sc = realistic_scenario(sc)
         sensors = sensors_for(sc)
-        placeholder = Run("virtual", folder, sc.conditions, sensors, np.arange(4) / RATE_HZ,
+        placeholder = Run("virtual", folder, sc.conditions, sensors, np.arange(4) / rate,
                           {s.name: np.zeros(4) for s in sensors})
         rec = effect.apply(RunModel(placeholder, sc), values)
         sim_rate = (rec.time_s.size - 1) / float(rec.time_s[-1] - rec.time_s[0])
         signals = {}
         for s in sensors:
-            x = resample(rec.signals[s.name], sim_rate, RATE_HZ)
-            x = x + rng.normal(0.0, noise_fraction * float(np.max(np.abs(x))), x.size)
+            x = resample(rec.signals[s.name], sim_rate, rate)
+            peak = float(np.max(np.abs(x)))
+            x = x + rng.normal(0.0, noise_fraction * peak, x.size)
+            if realistic and s.on_ground:
+                x = x + _drift(rng, x.size, rate, REALISTIC_DRIFT * peak)
             signals[s.name] = x
-        cut = int(rng.integers(0, int(0.01 * RATE_HZ) + 1))
+        cut = int(rng.integers(0, int(0.01 * rate) + 1))
+        if realistic:
+            cut = int(rng.uniform(0.0, 0.2) * rate)
         n = min(len(v) for v in signals.values())
         origin = float(rng.uniform(0.0, 100.0))
-        time_s = origin + np.arange(n - cut) / RATE_HZ
+        time_s = origin + np.arange(n - cut) / rate
+        if realistic:
+            time_s = np.round(time_s, 6)                  # printed to 1 us
         name = f"run_v{speed:g}_kt{kt / 1e6:g}MN"
         write_measurement(folder / name, Run(name, folder / name, sc.conditions, sensors, time_s,
                                              {k: v[cut:n] for k, v in signals.items()}))
@@ -123,6 +253,24 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
 
 @dataclass(frozen=True)
 class CaseResult:
+    """One scored case of a blind trial.
+
+    Attributes
+    ----------
+    case, truth, diagnosed : str
+        The case's name, the hidden effect and the diagnosed one.
+    truth_parameters, parameters : dict
+        The hidden and the fitted parameters (SI units).
+    heldout_gap_before, heldout_gap_after : float
+        Held-out gap without and with the diagnosed effect, dB.
+    wall_s : float
+        Wall time of the diagnosis, s.
+    parameters_std : dict
+        Standard deviations of the fitted parameters (SI units), where reported.
+    combination : tuple of str
+        The effects accepted together.
+    """
+
     case: str
     truth: str
     truth_parameters: dict
@@ -131,6 +279,20 @@ class CaseResult:
     heldout_gap_before: float
     heldout_gap_after: float
     wall_s: float
+    parameters_std: dict = None
+    combination: tuple = ()
+
+    def covered(self) -> list[bool]:
+        """For a correctly named case: whether each true parameter lies within +-2 reported standard deviations
+        of the fitted value (parameters without a finite standard deviation are left out)."""
+        if not self.correct:
+            return []
+        out = []
+        for k, v in (self.truth_parameters or {}).items():
+            std = (self.parameters_std or {}).get(k)
+            if k in self.parameters and std is not None and math.isfinite(std):
+                out.append(abs(float(self.parameters[k]) - float(v)) <= 2.0 * std)
+        return out
 
     @property
     def correct(self) -> bool:
@@ -152,10 +314,27 @@ class TrialResult:
 
     @property
     def accuracy(self) -> float:
+        """Share of the cases named right."""
         return sum(c.correct for c in self.cases) / max(len(self.cases), 1)
 
+    @property
+    def median_reduction(self) -> float:
+        """Median held-out gap reduction over the cases with an effect (fraction)."""
+        values = [c.heldout_reduction for c in self.cases if c.truth != "none"]
+        return float(np.median(values)) if values else float("nan")
+
+    @property
+    def coverage(self) -> tuple[int, int]:
+        """(parameters within +-2 sd, parameters with a standard deviation) over the correctly named cases."""
+        flags = [f for c in self.cases for f in c.covered()]
+        return sum(flags), len(flags)
+
     def to_json(self) -> dict:
-        return {"top1_accuracy": self.accuracy, "labels": list(self.labels), "confusion": self.confusion,
+        """``blind_trial.json``: accuracy, median reduction, coverage, confusion matrix, cases."""
+        inside, total = self.coverage
+        return {"top1_accuracy": self.accuracy, "median_heldout_reduction": self.median_reduction,
+                "coverage_2sd": {"inside": inside, "total": total}, "labels": list(self.labels),
+                "confusion": self.confusion,
                 "cases": [{**c.__dict__, "correct": c.correct, "heldout_reduction": c.heldout_reduction}
                           for c in self.cases]}
 
@@ -165,22 +344,58 @@ class TrialResult:
             lines.append(f"{c.case:8s} {c.truth:18s} {c.diagnosed:18s} {c.heldout_gap_before:9.2f} -> "
                          f"{c.heldout_gap_after:6.2f}  {'yes' if c.correct else 'NO'}")
         lines.append(f"top-1 accuracy {100 * self.accuracy:.0f} % over {len(self.cases)} cases")
+        inside, total = self.coverage
+        lines.append(f"median held-out reduction {self.median_reduction:.2f}; true value within +-2 sd for "
+                     f"{inside} of {total} parameters of correctly named effects")
         return "\n".join(lines)
 
 
-def generate_case(scenario, folder, *, rng, effect_name: str | None = None, noise_fraction: float = NOISE_FRACTION
-                  ) -> dict:
-    """Draw (or take) an effect and parameters, write the virtual measurement and seal the truth."""
+def generate_case(scenario, folder, *, rng, effect_name: str | None = None, noise_fraction: float = NOISE_FRACTION,
+                  mode: str = "inverse", realistic: bool = False) -> dict:
+    """Draw (or take) an effect and parameters, write the virtual measurement and seal the truth.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The diagnosis's base scenario.
+    folder : path
+        The case's folder (``measurement/`` and ``sealed/`` are written there).
+    rng : numpy.random.Generator
+        Draws everything random.
+    effect_name : str, optional
+        The hidden effect (default: drawn).
+    noise_fraction : float
+        Sensor noise, fraction of each channel's peak.
+    mode : str
+        ``inverse`` (the campaign from the diagnosis's model) or ``model_form_error``.
+    realistic : bool
+        Realistic records (module docstring).
+
+    Returns
+    -------
+    dict
+        The truth (as sealed).
+
+    Raises
+    ------
+    InputError
+        For an unknown effect or mode.
+    """
     from ..files import write_json
     labels = ["none"] + [e.name for e in CATALOGUE]
     if effect_name is None:
         effect_name = labels[int(rng.integers(0, len(labels)))]
     if effect_name not in DRAW:
         raise InputError(f"unknown effect (allowed: {', '.join(labels)})", field="effect", value=effect_name)
+    if mode not in MODES:
+        raise InputError(f"unknown mode (allowed: {', '.join(MODES)})", field="mode", value=mode)
     values = DRAW[effect_name](rng)
     folder = Path(folder)
-    virtual_campaign(scenario, effect_name, values, folder / "measurement", rng=rng, noise_fraction=noise_fraction)
-    truth = {"effect": effect_name, "parameters": values, "noise_fraction": noise_fraction,
+    campaign, errors = (model_form_scenario(scenario, rng) if mode == "model_form_error" else (scenario, None))
+    virtual_campaign(campaign, effect_name, values, folder / "measurement", rng=rng, noise_fraction=noise_fraction,
+                     realistic=realistic)
+    truth = {"effect": effect_name, "parameters": values, "noise_fraction": noise_fraction, "mode": mode,
+             "model_form_error": errors, "realistic": realistic,
              "note": "virtual measurement made by urva_exudyn.diagnosis.blind; sealed: the diagnosis does not read it"}
     (folder / "sealed").mkdir(parents=True, exist_ok=True)
     write_json(folder / "sealed" / "truth.json", truth)
@@ -189,8 +404,45 @@ def generate_case(scenario, folder, *, rng, effect_name: str | None = None, nois
 
 def blind_trial(scenario=None, out=None, *, cases: int | None = None, effects: list[str] | None = None,
                 seed: int = 0, noise_fraction: float = NOISE_FRACTION, progress: bool = False,
-                plots: bool = False) -> TrialResult:
-    """Run a blind trial: ``effects`` (one case each, in that order) or ``cases`` random draws."""
+                plots: bool = False, mode: str = "inverse", realistic: bool = False,
+                diagnose_options: dict | None = None) -> TrialResult:
+    """Run a blind trial: ``effects`` (one case each, in that order) or ``cases`` random draws.
+
+    Parameters
+    ----------
+    scenario : Scenario or path, optional
+        The base scenario (default: the built-in one with :data:`TRIAL_OVERRIDES`).
+    out : path, optional
+        Where the cases go (default: a temporary folder).
+    cases : int, optional
+        Number of random cases (when ``effects`` is not given).
+    effects : list of str, optional
+        One case per effect named, in that order.
+    seed : int
+        Random seed.
+    noise_fraction : float
+        Sensor noise, fraction of each channel's peak.
+    progress : bool
+        Print a line per case.
+    plots : bool
+        Write the diagnosis's figures.
+    mode : str
+        ``inverse`` or ``model_form_error`` (module docstring).
+    realistic : bool
+        Realistic records (module docstring).
+    diagnose_options : dict, optional
+        Keyword arguments of :func:`~urva_exudyn.diagnosis.report.diagnose`.
+
+    Returns
+    -------
+    TrialResult
+        The scored cases (also written to ``blind_trial.json``).
+
+    Raises
+    ------
+    InputError
+        No case, an unknown effect or mode.
+    """
     import tempfile
     import time
 
@@ -207,15 +459,18 @@ def blind_trial(scenario=None, out=None, *, cases: int | None = None, effects: l
     for k, name in enumerate(plan):
         case = f"case_{k:02d}"
         folder = root / case
-        generate_case(scenario, folder, rng=rng, effect_name=name, noise_fraction=noise_fraction)
+        generate_case(scenario, folder, rng=rng, effect_name=name, noise_fraction=noise_fraction, mode=mode,
+                      realistic=realistic)
         started = time.perf_counter()
-        d = diagnose(folder / "measurement", scenario, out=folder / "diagnosis", plots=plots)
+        d = diagnose(folder / "measurement", scenario, out=folder / "diagnosis", plots=plots,
+                     **(diagnose_options or {}))
         wall = time.perf_counter() - started
         truth = json.loads((folder / "sealed" / "truth.json").read_text())   # unsealed only now
         best = d.ranking.fits[0]
         held_best = next(f for f in d.ranking.fits if f.effect == d.winner)
         results.append(CaseResult(case, truth["effect"], truth["parameters"], d.winner, dict(best.parameters),
-                                  held_best.heldout_gap_before, held_best.heldout_gap_after, wall))
+                                  held_best.heldout_gap_before, held_best.heldout_gap_after, wall,
+                                  dict(best.uncertainty or {}), d.ranking.combination.names))
         if progress:
             print(f"{case}: truth {truth['effect']}, diagnosed {d.winner} ({wall:.0f} s)", flush=True)
     labels = tuple(["none"] + [e.name for e in CATALOGUE])

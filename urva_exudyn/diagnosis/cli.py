@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from ..errors import InputError
 
+__all__ = ["register"]
+
 
 def register(commands, common) -> None:
     """Add the ``diagnose`` and ``blind-trial`` sub-commands to argparse ``commands``."""
@@ -20,6 +22,12 @@ def register(commands, common) -> None:
     p.add_argument("--band", nargs=2, type=float, metavar=("F_LO", "F_HI"), default=None,
                    help="comparison band in Hz (default 4 500)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler address, e.g. tcp://host:8786: the pass-bys of the fitted runs go to that "
+                        "cluster (default: local worker processes)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: min(2, CPUs))")
+    p.add_argument("--no-combine", action="store_true",
+                   help="skip the forward selection (a second effect on top of the first)")
     p.set_defaults(func=_run_diagnose)
 
     b = commands.add_parser(
@@ -31,6 +39,11 @@ def register(commands, common) -> None:
     b.add_argument("--effects", nargs="+", metavar="EFFECT", help="one case per effect named, instead of random")
     b.add_argument("--scenario", help="base scenario TOML (default: the built-in one with short records)")
     b.add_argument("--out", required=True, help="output folder")
+    b.add_argument("--mode", choices=("inverse", "model_form_error"), default="inverse",
+                   help="inverse: campaigns from the diagnosis's own model; model_form_error: from a different "
+                        "model (stiffness and soil speeds off by 2-5 %%, exact Lamb soil)")
+    b.add_argument("--realistic", action="store_true",
+                   help="whole-vehicle records, 1-2 %% noise, drift on the ground channels, 4096 Hz, 1 us time stamps")
     b.set_defaults(func=_run_blind)
 
 
@@ -42,10 +55,13 @@ def _run_diagnose(args) -> None:
     for name in args.effects or ():
         if name not in EFFECTS:
             raise InputError(f"unknown effect (allowed: {', '.join(EFFECTS)})", source="--effects", value=name)
+    if args.workers is not None and args.workers < 1:
+        raise InputError("must be >= 1", source="--workers", value=args.workers)
     scenario = load_scenario(args.scenario, args.overrides)
     d = diagnose(args.measurement, scenario, out=args.out, effects=args.effects,
                  band_hz=tuple(args.band) if args.band else DEFAULT_BAND_HZ, plots=not args.no_plots,
-                 progress=not args.quiet)
+                 progress=not args.quiet, scheduler=args.scheduler, workers=args.workers,
+                 combine=not args.no_combine)
     if not args.quiet:
         from .report import verdict_text
         print(verdict_text(d))
@@ -63,6 +79,6 @@ def _run_blind(args) -> None:
     scenario = load_scenario(args.scenario, None if args.scenario else TRIAL_OVERRIDES)
     with atomic_output_dir(args.out) as staging:
         result = blind_trial(scenario, staging, cases=args.cases, effects=args.effects, seed=args.seed,
-                             progress=not args.quiet)
+                             progress=not args.quiet, mode=args.mode, realistic=args.realistic)
     if not args.quiet:
         print(result.table())

@@ -41,13 +41,15 @@ from .align import DEFAULT_BAND_HZ, align_run
 from .gap import DEFAULT_BANDS_HZ, RunGap, run_gap
 from .model import NONE, Effect, RunModel, SimRecord, base_passby_job, record_job
 
-__all__ = ["Evaluator", "MAX_SPAN_S", "SPAN_MARGIN_S", "SPAN_ITERATIONS", "LIMITED_SETTLE_S", "Span",
+__all__ = ["Evaluator", "MAX_SPAN_S", "SPAN_MARGIN_S", "SPAN_ITERATIONS", "LIMITED_SETTLE_S", "COVER_SAMPLES", "Span",
            "padded_record"]
 
 #: the longest pass-by simulated for one run, in s (a longer record: the rest gets unsimulated windows)
 MAX_SPAN_S = 6.0
 #: simulated beyond each end of the measured record, in s
 SPAN_MARGIN_S = 0.05
+#: a pass-by that misses at most this many samples of the measured record at an end covers it (zeros there)
+COVER_SAMPLES = 2
 #: at most this many re-simulations while the span and the alignment settle
 SPAN_ITERATIONS = 3
 #: a record longer than MAX_SPAN_S is simulated from this long before the leading wheel meets the step, in s
@@ -228,7 +230,8 @@ class Evaluator:
         """(start on the current clock, duration, limited) of the pass-by run i needs, or None when the
         current one covers the record."""
         (a, b), (m0, m1) = self._simulated_s(i), self._measured_s(i)
-        if a <= m0 + 1e-9 and b >= m1 - 1e-9:
+        tolerance = COVER_SAMPLES / self.runs[i].rate_hz
+        if a <= m0 + tolerance and b >= m1 - tolerance:
             return None
         start, end = m0 - SPAN_MARGIN_S, m1 + SPAN_MARGIN_S
         limited = end - start > MAX_SPAN_S
