@@ -108,13 +108,28 @@ DRAW = {
 }
 
 
-def sensors_for(scenario):
-    """The sensors of a virtual run: the motor acceleration and the ground velocity 2 m and 8 m from the track."""
+def sensors_for(scenario, ground_only: bool = False):
+    """The sensors of a virtual run: the motor acceleration and the ground velocity 2 m and 8 m from the track.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's scenario (the step's position, the motor body).
+    ground_only : bool
+        Leave out the vehicle sensor (a ground-vibration survey).
+
+    Returns
+    -------
+    tuple of Sensor
+        The sensors.
+    """
     from ..measurement import Sensor
     x = scenario.conditions.step_position_m
-    return (Sensor("motor_wheel_acc_z", "acceleration", "m/s^2", body=scenario.vehicle.motor_body.name),
-            Sensor("ground_vel_z_2m", "velocity", "m/s", x_m=x, y_m=2.0),
-            Sensor("ground_vel_z_8m", "velocity", "m/s", x_m=x, y_m=8.0))
+    ground = (Sensor("ground_vel_z_2m", "velocity", "m/s", x_m=x, y_m=2.0),
+              Sensor("ground_vel_z_8m", "velocity", "m/s", x_m=x, y_m=8.0))
+    if ground_only:
+        return ground
+    return (Sensor("motor_wheel_acc_z", "acceleration", "m/s^2", body=scenario.vehicle.motor_body.name), *ground)
 
 
 SENSORS = ("motor_wheel_acc_z", "ground_vel_z_2m", "ground_vel_z_8m")
@@ -182,7 +197,8 @@ def _drift(rng, n: int, rate_hz: float, amplitude: float) -> np.ndarray:
 
 
 def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, noise_fraction: float = NOISE_FRACTION,
-                     roughness_seed: int | None = None, realistic: bool = False) -> list[str]:
+                     roughness_seed: int | None = None, realistic: bool = False, ground_only: bool = False
+                     ) -> list[str]:
     """Simulate the standard runs with an effect and write them as a measurement into ``folder``.
 
     Parameters
@@ -203,6 +219,8 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
         Realisation of ``rail_roughness``.
     realistic : bool
         Whole-vehicle records, drift, 4096 Hz, time stamps to 1 us (module docstring).
+    ground_only : bool
+        Ground sensors only (no vehicle sensor).
 
     Returns
     -------
@@ -223,7 +241,7 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
         sc = scenario.with_conditions(speed_m_s=speed, tyre_stiffness_n_per_m=kt)
         if realistic:
             sc = realistic_scenario(sc)
-        sensors = sensors_for(sc)
+        sensors = sensors_for(sc, ground_only)
         placeholder = Run("virtual", folder, sc.conditions, sensors, np.arange(4) / rate,
                           {s.name: np.zeros(4) for s in sensors})
         rec = effect.apply(RunModel(placeholder, sc), values)
@@ -351,7 +369,7 @@ class TrialResult:
 
 
 def generate_case(scenario, folder, *, rng, effect_name: str | None = None, noise_fraction: float = NOISE_FRACTION,
-                  mode: str = "inverse", realistic: bool = False) -> dict:
+                  mode: str = "inverse", realistic: bool = False, ground_only: bool = False) -> dict:
     """Draw (or take) an effect and parameters, write the virtual measurement and seal the truth.
 
     Parameters
@@ -370,6 +388,8 @@ def generate_case(scenario, folder, *, rng, effect_name: str | None = None, nois
         ``inverse`` (the campaign from the diagnosis's model) or ``model_form_error``.
     realistic : bool
         Realistic records (module docstring).
+    ground_only : bool
+        Ground sensors only.
 
     Returns
     -------
@@ -393,7 +413,7 @@ def generate_case(scenario, folder, *, rng, effect_name: str | None = None, nois
     folder = Path(folder)
     campaign, errors = (model_form_scenario(scenario, rng) if mode == "model_form_error" else (scenario, None))
     virtual_campaign(campaign, effect_name, values, folder / "measurement", rng=rng, noise_fraction=noise_fraction,
-                     realistic=realistic)
+                     realistic=realistic, ground_only=ground_only)
     truth = {"effect": effect_name, "parameters": values, "noise_fraction": noise_fraction, "mode": mode,
              "model_form_error": errors, "realistic": realistic,
              "note": "virtual measurement made by urva_exudyn.diagnosis.blind; sealed: the diagnosis does not read it"}
