@@ -197,8 +197,8 @@ def _drift(rng, n: int, rate_hz: float, amplitude: float) -> np.ndarray:
 
 
 def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, noise_fraction: float = NOISE_FRACTION,
-                     roughness_seed: int | None = None, realistic: bool = False, ground_only: bool = False
-                     ) -> list[str]:
+                     roughness_seed: int | None = None, realistic: bool = False, ground_only: bool = False,
+                     effect=None) -> list[str]:
     """Simulate the standard runs with an effect and write them as a measurement into ``folder``.
 
     Parameters
@@ -221,6 +221,9 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
         Whole-vehicle records, drift, 4096 Hz, time stamps to 1 us (module docstring).
     ground_only : bool
         Ground sensors only (no vehicle sensor).
+    effect : Effect, optional
+        Applied instead of the catalogue's ``effect_name`` (e.g. two effects at once,
+        :class:`~urva_exudyn.diagnosis.model.OnTop`).
 
     Returns
     -------
@@ -230,7 +233,7 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
     from ..measurement import Run, write_measurement
     from .align import resample
     folder = Path(folder)
-    effect = EFFECTS[effect_name]
+    effect = effect if effect is not None else EFFECTS[effect_name]
     if effect_name == "rail_roughness":
         effect = RailRoughness(seed=int(roughness_seed if roughness_seed is not None else rng.integers(2, 10**6)))
     rate = REALISTIC_RATE_HZ if realistic else RATE_HZ

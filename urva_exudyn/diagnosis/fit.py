@@ -8,9 +8,7 @@ stiff) and (fast, soft), so that every speed and every tyre is on both
 sides).  Two or three runs: the last one is held out.  One run: nothing can
 be held out; the held-out gap is the fitted one (``heldout`` flags it).
 
-Alignment: every run is aligned once, with the base model
-(:func:`~urva_exudyn.diagnosis.align.align_run`, shift searched over the
-whole record); every later evaluation re-aligns within one sample of that shift.
+The runs, their whole measured span and their alignment: :class:`~urva_exudyn.diagnosis.evaluator.Evaluator`.
 
 Fit of one effect (:func:`fit_effect`):
 
@@ -32,14 +30,28 @@ Before its fit, each effect is :meth:`~urva_exudyn.diagnosis.effects.Effect.prep
 on the fitted runs (``rail_roughness`` estimates the measured realisation
 from their vehicle sensors); the held-out runs' data never enter a fit.
 
-Decision (:func:`decide`): effects are ranked by held-out gap after adding
-them; the best is accepted only if it shrinks the held-out gap by at least
+Decision (:func:`decide`): effects are ranked by their sensor-balanced
+held-out gap (:func:`~urva_exudyn.diagnosis.gap.balanced_gap`: the RMS over
+sensors of each sensor's gap, so that every sensor weighs the same and the
+loudest cells cannot decide alone); the best is accepted only if it shrinks
+that gap by at least
 
     threshold = max(MIN_REDUCTION_DB, MIN_RELATIVE_REDUCTION * G_base, NOISE_FACTOR * G_noise)
 
 where ``G_noise`` (:func:`~urva_exudyn.diagnosis.gap.noise_gap_db`) is the gap
 that the measurement's pre-event content alone, taken as noise, would leave
-with a perfect model.  Otherwise the answer is ``none``.
+with a perfect model, and only if it agrees with "where": an effect acting
+on the source is vetoed (:func:`vetoed`) when it makes a sensor that matches
+without it (held-out gap at most ``MATCH_DB``) worse by more than
+``max(VETO_MIN_DB, VETO_RELATIVE x its gap)``.  Otherwise the answer is ``none``.
+
+Two effects at once (:func:`forward_selection`): after the winner, the next
+``COMBINE_CANDIDATES`` effects of the ranking are each fitted on top of it
+(:class:`~urva_exudyn.diagnosis.model.OnTop`, the winner's parameters fixed);
+the best pair is accepted only if it shrinks the held-out gap again by the
+threshold, the same rule applied to the gap the winner leaves, and is not
+vetoed.  ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
+``combination``.
 
 Uncertainty of the winner's parameters: covariance
 ``s^2 (J^T J)^-1`` from a forward-difference Jacobian of the residual vector
@@ -349,11 +361,14 @@ class Combination:
         each accepted effect.
     tried : tuple of EffectFit
         The second effects fitted on top of the first, best first.
+    threshold_db : float
+        The reduction the second step had to reach, dB (NaN when none was tried).
     """
 
     effects: tuple = ()
     steps: tuple = ()
     tried: tuple = ()
+    threshold_db: float = math.nan
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -366,6 +381,7 @@ class Combination:
                              **({"parameters_std": dict(f.uncertainty)} if f.uncertainty is not None else {})}
                             for f in self.effects],
                 "steps": [dict(s) for s in self.steps],
+                "second_threshold_db": None if math.isnan(self.threshold_db) else self.threshold_db,
                 "tried": [{"effect": f.effect, "parameters": dict(f.parameters),
                            "heldout_balanced_gap_after": f.decision_after, "vetoed": f.vetoed} for f in self.tried]}
 
@@ -452,11 +468,12 @@ def decide(fits: Sequence[EffectFit], base_heldout: float, noise_db: float) -> t
 
 
 def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects: Mapping[str, Effect],
-                      fit_runs: Sequence[int], held_runs: Sequence[int], threshold: float, *,
+                      fit_runs: Sequence[int], held_runs: Sequence[int], threshold: float, noise_db: float = 0.0, *,
                       max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS,
                       candidates: int | None = COMBINE_CANDIDATES) -> Combination:
     """After the best single effect, fit the next ones on top of it; accept the best pair only if it
-    shrinks the held-out gap by ``threshold`` again (and is not vetoed).
+    shrinks the held-out gap again by the threshold, the same rule (:func:`threshold_db`) applied to the gap
+    left after the first effect, and at least ``threshold``'s noise part (and is not vetoed).
 
     Parameters
     ----------
@@ -469,7 +486,10 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
     fit_runs, held_runs : sequence of int
         Indices of the fitted and held-out runs.
     threshold : float
-        The reduction each step must reach, dB.
+        The first step's threshold, dB (kept in the result; the second step's is
+        ``threshold_db(gap after the first, noise_db)``).
+    noise_db : float
+        The noise gap, dB.
     max_evaluations : int, optional
         Model evaluations of each refinement.
     candidates : int, optional
@@ -499,14 +519,15 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
     tried.sort(key=lambda f: f.decision_after)
     accepted = [first]
     best = next((f for f in tried if not f.vetoed), None)
-    if best is not None and first.decision_after - best.decision_after >= threshold:
+    second_threshold = threshold_db(first.decision_after, noise_db)
+    if best is not None and first.decision_after - best.decision_after >= second_threshold:
         std = parameter_uncertainty(ev, OnTop.of(under[0], under[1], effects[best.effect]), best.parameters,
                                     fit_runs)
         best = EffectFit(**{**best.__dict__, "uncertainty": std})
         accepted.append(best)
         steps.append({"effects": [first.effect, best.effect], "heldout_gap": best.heldout_gap_after,
                       "heldout_balanced_gap": best.decision_after})
-    return Combination(tuple(accepted), tuple(steps), tuple(tried))
+    return Combination(tuple(accepted), tuple(steps), tuple(tried), second_threshold)
 
 
 def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
@@ -558,7 +579,7 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
         top = ranked[0]
         std = parameter_uncertainty(ev, prepared[top.effect], top.parameters, fit_runs)
         ranked[0] = EffectFit(**{**top.__dict__, "uncertainty": std})
-    combination = (forward_selection(ev, ranked, prepared, fit_runs, held_runs, threshold,
+    combination = (forward_selection(ev, ranked, prepared, fit_runs, held_runs, threshold, noise,
                                      max_evaluations=max_evaluations, candidates=candidates)
                    if combine else Combination((ranked[0],) if winner != "none" else (), (), ()))
     names = tuple(ev.runs[i].name for i in fit_runs), tuple(ev.runs[i].name for i in held_runs)

@@ -367,6 +367,8 @@ class OnTop(Effect):
       ``under``'s pass-by, or ``top``'s for each of its parameter sets) and the other effect is applied
       on it, so a soil effect acts on the pass-by of the source or track effect, and two pass-by
       effects share one pass-by (the second one's scenario built on the first's);
+    * ``under``'s pass-by is simulated once per run (:meth:`ensure_inner`) and kept; ``needs_passby``
+      is ``top``'s (a new pass-by per parameter set only when ``top`` needs one);
     * neither needs one (soil and record effects): their changes of the base record add,
       ``r = r_top + r_under - r_base`` (linear in each, their interaction neglected).
 
@@ -402,7 +404,7 @@ class OnTop(Effect):
         OnTop
             The combined effect, named and parametrised as ``top``.
         """
-        return cls(name=top.name, stage=top.stage, needs_passby=top.needs_passby or under.needs_passby,
+        return cls(name=top.name, stage=top.stage, needs_passby=top.needs_passby,
                    parameters=top.parameters, description=top.description, under=under,
                    under_values=_frozen(under.check(under_values)), top=top)
 

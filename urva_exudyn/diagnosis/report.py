@@ -346,7 +346,7 @@ def markdown_report(d: Diagnosis, figures) -> str:
                   for s in combo.steps]
         if combo.tried and len(combo.effects) < 2:
             best = combo.tried[0]
-            lines.append(f"- no second effect shrinks it by {r.threshold_db:.2f} dB again (best on top: "
+            lines.append(f"- no second effect shrinks it by {combo.threshold_db:.2f} dB again (best on top: "
                          f"{best.effect}, {best.decision_after:.2f} dB)")
     texts = [(f.effect, confused_with(f.effect)) for f in r.fits if f.effect != "none"]
     texts = [(n, t) for n, t in texts if t]
