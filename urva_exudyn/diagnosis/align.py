@@ -44,6 +44,8 @@ from scipy.signal import correlate, correlation_lags, firwin, kaiserord, resampl
 from ..errors import InputError
 from ..measurement import QUANTITIES, Run, check_time_axis
 
+__all__ = ["DEFAULT_BAND_HZ", "DEFAULT_TAPER_OCTAVES", "DERIVATIVE_ORDER", "RATE_TOLERANCE", "RESAMPLE_PASS", "RESAMPLE_STOP_DB", "Aligned", "align", "align_run", "band_gain", "band_limit", "check_band", "conversion_response", "convert_quantity", "fractional_shift", "noise_std", "rate_ratio", "resample", "spectral_filter"]
+
 DEFAULT_BAND_HZ = (4.0, 500.0)
 DEFAULT_TAPER_OCTAVES = 1.0 / 3.0
 

@@ -317,6 +317,7 @@ class CaseResult:
 
     @property
     def correct(self) -> bool:
+        """True when the diagnosis named the hidden effect."""
         return self.truth == self.diagnosed
 
     @property
@@ -329,6 +330,18 @@ class CaseResult:
 
 @dataclass(frozen=True)
 class TrialResult:
+    """The scored cases of a blind trial.
+
+    Attributes
+    ----------
+    cases : tuple of CaseResult
+        The cases.
+    labels : tuple of str
+        The effect names of the confusion matrix.
+    confusion : dict
+        Truth -> diagnosed -> count.
+    """
+
     cases: tuple[CaseResult, ...]
     labels: tuple[str, ...]
     confusion: dict          # truth -> diagnosed -> count
@@ -360,6 +373,7 @@ class TrialResult:
                           for c in self.cases]}
 
     def table(self) -> str:
+        """One line per case, then accuracy, median reduction and coverage."""
         lines = [f"{'case':8s} {'truth':18s} {'diagnosed':18s} {'held-out gap (dB)':>20s}  ok"]
         for c in self.cases:
             lines.append(f"{c.case:8s} {c.truth:18s} {c.diagnosed:18s} {c.heldout_gap_before:9.2f} -> "

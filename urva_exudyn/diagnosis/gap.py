@@ -61,6 +61,8 @@ from scipy.fft import next_fast_len, rfft, rfftfreq
 
 from ..metrics import ThirdOctaveBands, third_octave_bands
 
+__all__ = ["DEFAULT_BANDS_HZ", "DYNAMIC_RANGE", "MIN_WINDOW_S", "PATH_THRESHOLD_DB", "SHORTEST_WINDOW_S", "SILENT_FRACTION", "WINDOW_NAMES", "Cell", "GapMap", "RunGap", "Window", "along_path", "balanced_gap", "band_energies", "cells", "gap_map", "noise_gap_db", "phase_windows", "plot_gap_map", "residual_vector", "run_gap", "scalar_gap", "sensor_gaps", "signed_gap", "silent_share", "wheel_groups", "window_order"]
+
 DYNAMIC_RANGE = 1e-4
 DEFAULT_BANDS_HZ = (16.0, 500.0)
 MIN_WINDOW_S = 0.02
@@ -97,6 +99,7 @@ class RunGap:
 
     @property
     def window_names(self) -> tuple[str, ...]:
+        """The windows' names, in time order."""
         return tuple(w.name for w in self.windows)
 
 
@@ -329,6 +332,7 @@ class Cell:
     share: float
 
     def text(self) -> str:
+        """The cell in words: sensor, band, window, gap and share of the residual."""
         return (f"{self.sensor}, {self.band_hz:g} Hz band, {self.window}: {self.gap_db:+.1f} dB, "
                 f"{100 * self.share:.0f} % of the residual")
 

@@ -31,6 +31,8 @@ from ..measurement import scenario_for_run
 from ..job import ground_motion
 from ..passby import simulate
 
+__all__ = ["DIFF_STEP", "Parameter", "SimRecord", "RunModel", "StackedModel", "phase_times", "record_key", "Effect",
+           "OnTop", "record_job", "base_passby_job", "NONE"]
 
 
 #: finite-difference step of the effect fits, in the unit coordinates of the parameters ([0, 1] over the bounds)
@@ -39,7 +41,23 @@ DIFF_STEP = 0.04
 
 @dataclass(frozen=True)
 class Parameter:
-    """A bounded effect parameter (SI units)."""
+    """A bounded effect parameter (SI units).
+
+    Attributes
+    ----------
+    name : str
+        Its name in ``diagnosis.json``.
+    lower, upper : float
+        Bounds of the fit, in ``unit``.
+    default : float
+        Starting value, in ``unit``.
+    unit : str
+        Its SI unit (``-`` when dimensionless).
+    log : bool
+        Fitted on a log scale.
+    integer : bool
+        Searched on the effect's grid only (e.g. a sleeper index).
+    """
 
     name: str
     lower: float
@@ -50,12 +68,35 @@ class Parameter:
     integer: bool = False
 
     def to_unit(self, value: float) -> float:
-        """Map ``value`` to [0, 1] (log scale for log parameters)."""
+        """Map ``value`` to [0, 1] (log scale for log parameters).
+
+        Parameters
+        ----------
+        value : float
+            A value in the parameter's unit.
+
+        Returns
+        -------
+        float
+            Its unit coordinate.
+        """
         if self.log:
             return (math.log(value) - math.log(self.lower)) / (math.log(self.upper) - math.log(self.lower))
         return (value - self.lower) / (self.upper - self.lower)
 
     def from_unit(self, u: float) -> float:
+        """The value at unit coordinate ``u`` (clipped to [0, 1]; rounded for integer parameters).
+
+        Parameters
+        ----------
+        u : float
+            Unit coordinate.
+
+        Returns
+        -------
+        float
+            The value, in the parameter's unit.
+        """
         u = min(1.0, max(0.0, float(u)))
         if self.log:
             value = math.exp(math.log(self.lower) + u * (math.log(self.upper) - math.log(self.lower)))
@@ -64,7 +105,18 @@ class Parameter:
         return float(round(value)) if self.integer else float(value)
 
     def dvalue_du(self, value: float) -> float:
-        """d value / d unit coordinate (for the uncertainty)."""
+        """d value / d unit coordinate (for the uncertainty).
+
+        Parameters
+        ----------
+        value : float
+            The value, in the parameter's unit.
+
+        Returns
+        -------
+        float
+            The derivative, in the parameter's unit.
+        """
         if self.log:
             return value * (math.log(self.upper) - math.log(self.lower))
         return self.upper - self.lower
@@ -72,7 +124,19 @@ class Parameter:
 
 @dataclass(frozen=True)
 class SimRecord:
-    """Simulated signals of one run, named like the run's sensors, in the quantity the model outputs."""
+    """Simulated signals of one run, named like the run's sensors, in the quantity the model outputs.
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        Uniform time axis of the simulation, s.
+    signals : mapping of str to numpy.ndarray
+        Sensor name -> values (m/s^2, m/s or m).
+    quantities : mapping of str to str
+        Sensor name -> ``acceleration``, ``velocity`` or ``displacement``.
+    phase_times_s : tuple
+        The four contact phase times of each contact wheel (s), leading wheel first.
+    """
 
     time_s: np.ndarray
     signals: Mapping[str, np.ndarray]
@@ -91,6 +155,18 @@ class RunModel:
     ground sensors as receivers (``measurement.scenario_for_run``).  Pass-bys
     are cached by (effect name, rounded parameter values), so a soil-only
     effect reuses the base pass-by and a repeated evaluation costs nothing.
+
+    Parameters
+    ----------
+    run : Run
+        The measured run (its conditions and sensors).
+    scenario : Scenario
+        The base scenario.
+
+    Raises
+    ------
+    InputError
+        For a sensor on a body the vehicle lacks, or a ground sensor on the track.
     """
 
     def __init__(self, run, scenario):
@@ -118,7 +194,24 @@ class RunModel:
 
     # -- pass-bys
     def passby(self, key=("none",), *, scenario=None, profile=None, wheel_geometry=None):
-        """The pass-by of ``scenario`` (default: the run's), cached under ``key``."""
+        """The pass-by of ``scenario`` (default: the run's), cached under ``key``.
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key (``("none",)``: the base pass-by).
+        scenario : Scenario, optional
+            Replaces the run's scenario.
+        profile : RailProfile, optional
+            Replaces the scenario's rail-head profile.
+        wheel_geometry : dict, optional
+            Wheel name -> wheel geometry (e.g. a flat).
+
+        Returns
+        -------
+        PassBy
+            :func:`urva_exudyn.passby.simulate`'s record.
+        """
         if key not in self._passbys:
             self._passbys[key] = simulate(scenario or self.scenario, profile=profile, wheel_geometry=wheel_geometry)
             self.passby_count += 1
@@ -126,10 +219,12 @@ class RunModel:
 
     @property
     def base_passby(self):
+        """The run's base pass-by (simulated on first use)."""
         return self.passby()
 
     @property
     def speed_m_s(self) -> float:
+        """The run's speed, m/s."""
         return self.scenario.conditions.speed_m_s
 
     @property
@@ -161,6 +256,22 @@ class RunModel:
         return SimRecord(passby.time_s, signals, quantities, phase_times(passby, self.scenario))
 
     def from_passby(self, passby, soil=None, subdivisions=None) -> SimRecord:
+        """The run's channels of a pass-by, the ground ones by :meth:`propagate`.
+
+        Parameters
+        ----------
+        passby : PassBy
+            The pass-by.
+        soil : Soil or LayeredSoil, optional
+            Replaces the scenario's soil.
+        subdivisions : (int, int), optional
+            Subdisk mesh of a sleeper.
+
+        Returns
+        -------
+        SimRecord
+            The simulated channels.
+        """
         if not self.ground_sensors:
             return self.record(passby)
         g = self.propagate(passby, soil, subdivisions)
@@ -182,6 +293,7 @@ class RunModel:
         self.passby_count += 1
 
     def has_record(self, key) -> bool:
+        """Whether a record is cached under ``key``."""
         return key in self._records
 
     def store_record(self, key, record: SimRecord) -> None:
@@ -190,12 +302,39 @@ class RunModel:
 
 
 def phase_times(passby, scenario) -> tuple:
-    """Contact phase times of the contact wheels, leading wheel first."""
+    """Contact phase times of the contact wheels, leading wheel first.
+
+    Parameters
+    ----------
+    passby : PassBy
+        The pass-by.
+    scenario : Scenario
+        Its scenario (the vehicle's contact wheels).
+
+    Returns
+    -------
+    tuple
+        The four phase times (s) of each wheel, None for a wheel that does not meet the step.
+    """
     wheels = sorted(scenario.vehicle.contact_bodies, key=lambda b: -b.x_m)
     return tuple(passby.phase_times_s(w.name) for w in wheels)
 
 
 def record_key(effect: str, values: Mapping[str, float]) -> tuple:
+    """A cache key: the effect's name and its parameter values rounded to 6 significant digits.
+
+    Parameters
+    ----------
+    effect : str
+        The effect's name (and realisation, where it has one).
+    values : mapping of str to float
+        Parameter values.
+
+    Returns
+    -------
+    tuple
+        The key.
+    """
     return (effect,) + tuple((k, float(f"{v:.6g}")) for k, v in sorted(values.items()))
 
 
@@ -214,9 +353,27 @@ class Effect:
     description: str = "no candidate effect: the base model"
 
     def defaults(self) -> dict:
+        """Parameter name -> default value (SI units)."""
         return {p.name: p.default for p in self.parameters}
 
     def check(self, values: Mapping[str, float]) -> dict:
+        """The full parameter set: the defaults updated with ``values``, each checked against its bounds.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            Some parameter values (SI units).
+
+        Returns
+        -------
+        dict
+            Every parameter's value.
+
+        Raises
+        ------
+        InputError
+            For an unknown parameter or a value outside its bounds (naming ``effect.parameter``).
+        """
         out = self.defaults()
         for k, v in values.items():
             p = next((q for q in self.parameters if q.name == k), None)
@@ -234,6 +391,7 @@ class Effect:
         return out
 
     def grid(self, model: RunModel) -> list[dict]:
+        """Starting points of the fit (parameter dicts, SI units) for ``model``."""
         return [self.defaults()]
 
     @property
@@ -254,6 +412,20 @@ class Effect:
         return self
 
     def apply(self, model: RunModel, values: Mapping[str, float]) -> SimRecord:
+        """The run's simulated channels with the effect at ``values`` (cached in ``model``).
+
+        Parameters
+        ----------
+        model : RunModel
+            The run's model.
+        values : mapping of str to float
+            Parameter values (SI units).
+
+        Returns
+        -------
+        SimRecord
+            The simulated channels.
+        """
         values = self.check(values)
         return model.cached_record(self.record_key(values), lambda: self._apply(model, values))
 
@@ -265,6 +437,7 @@ class Effect:
         return {}
 
     def record_key(self, values: Mapping[str, float]) -> tuple:
+        """The cache key of the effect at ``values``."""
         return record_key(self.name, self.check(values))
 
     def passby_inputs(self, model: RunModel, values: dict) -> dict:

@@ -65,7 +65,23 @@ def confused_with(name: str) -> str:
 
 @dataclass(frozen=True)
 class Diagnosis:
-    """Result of :func:`diagnose`."""
+    """Result of :func:`diagnose`.
+
+    Attributes
+    ----------
+    where : GapMap
+        The gap of the base model.
+    ranking : Ranking
+        The fitted effects, the decision and the combination.
+    after : GapMap or None
+        The gap with the accepted effects (None for ``none``).
+    runs : tuple of str
+        The runs' names.
+    timing : dict
+        ``wall_s``, ``base_and_alignment_s`` (s), ``passbys``, ``evaluations``.
+    evaluator : Evaluator
+        The runs against the model (alignment, spans, caches).
+    """
 
     where: GapMap
     ranking: Ranking
@@ -76,9 +92,11 @@ class Diagnosis:
 
     @property
     def winner(self) -> str:
+        """The accepted effect, or ``none``."""
         return self.ranking.winner
 
     def to_json(self) -> dict:
+        """``diagnosis.json``: where, ranking, combination, verdict, after, runs, timing."""
         r = self.ranking
         best = r.fits[0]
         return {
@@ -200,6 +218,20 @@ def _improved(ranking: Ranking):
 
 
 def verdict_text(d: Diagnosis) -> str:
+    """The verdict in words: where the gap lies, the share the model leaves silent, which effect (or pair)
+    explains it with its parameters, what remains, what it cannot be told apart from, and, without a vehicle
+    sensor, what ground sensors alone cannot tell.
+
+    Parameters
+    ----------
+    d : Diagnosis
+        The diagnosis.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     r = d.ranking
     cells = "; ".join(c.text() for c in d.where.top_cells[:3])
     text = f"The gap ({d.where.gap:.2f} dB over all runs) lies in {cells}. Along the path: {d.where.path['verdict']}."
@@ -241,7 +273,17 @@ def _fmt_param(name, value, std) -> str:
 
 
 def write_diagnosis(d: Diagnosis, out: str | Path, *, plots: bool = True) -> None:
-    """``diagnosis.json``, ``report.md`` and the figures, written atomically into ``out``."""
+    """``diagnosis.json``, ``report.md`` and the figures, written atomically into ``out``.
+
+    Parameters
+    ----------
+    d : Diagnosis
+        The diagnosis.
+    out : path
+        The output folder.
+    plots : bool
+        Write the figures.
+    """
     from ..files import atomic_output_dir, atomic_write_text, write_json
     with atomic_output_dir(out) as staging:
         write_json(staging / "diagnosis.json", d.to_json())
@@ -265,16 +307,26 @@ def _safe(name: str) -> str:
 
 
 def plot_overlay(d: Diagnosis, i: int, path) -> None:
-    """Measurement, base model and improved model for every channel of run ``i``."""
+    """Measurement, base model and improved model (the accepted effects) for every channel of run ``i``.
+
+    Parameters
+    ----------
+    d : Diagnosis
+        The diagnosis.
+    i : int
+        The run's index.
+    path : path
+        The PNG file.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     ev = d.evaluator
     base, _ = ev.aligned(NONE, {}, i)
     improved = None
-    if d.winner != "none":
-        best = d.ranking.fits[0]
-        improved, _ = ev.aligned(d.ranking.effects[best.effect], best.parameters, i)
+    accepted = _improved(d.ranking)
+    if accepted is not None:
+        improved, _ = ev.aligned(*accepted, i)
     names = list(base.meas)
     fig, axes = plt.subplots(len(names), 1, figsize=(9, 2.2 * len(names)), squeeze=False, sharex=True)
     for ax, n in zip(axes[:, 0], names):
