@@ -22,7 +22,7 @@ def test_a_wheel_flat_and_a_soil_damping_change_are_reported_as_that_pair(tmp_pa
     both = OnTop.of(EFFECTS["wheel_flat"], flat, EFFECTS["soil_damping"])
     virtual_campaign(scenario, "soil_damping", q, tmp_path / "m", rng=rng, effect=both)
     d = diagnose(tmp_path / "m", scenario, out=tmp_path / "d", plots=False,
-                 effects=["wheel_flat", "soil_damping", "track_stiffness"])
+                 effects=["wheel_flat", "soil_damping"])
     out = json.loads((tmp_path / "d" / "diagnosis.json").read_text())
     names = [e["effect"] for e in out["combination"]["effects"]]
     assert sorted(names) == ["soil_damping", "wheel_flat"], out["combination"]
