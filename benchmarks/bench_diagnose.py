@@ -50,7 +50,9 @@ def main() -> None:
         # the campaign's records: settle_s before the step at the slow speed, record_s long
         campaign = load_scenario(None, {**TRIAL_OVERRIDES, "simulation.settle_distance_m": 5.56 * args.settle_s,
                                         "simulation.duration_s": args.record_s})
+        started = time.perf_counter()
         generate_case(campaign, folder, rng=rng, effect_name=name)
+        print(f"campaign of {name} made in {time.perf_counter() - started:.0f} s", flush=True)
         measurement = read_measurement(folder / "measurement", base_conditions=scenario.conditions)
         started = time.perf_counter()
         ev = Evaluator(measurement, scenario, workers=args.workers)
@@ -58,6 +60,8 @@ def main() -> None:
         ev.close()
         baseline = time.perf_counter() - started
         spans = [s.end_s - s.start_s for s in ev.spans]
+        print(f"baseline (spans, base pass-bys, alignment, one gap) {baseline:.0f} s; spans "
+              f"{min(spans):.2f}-{max(spans):.2f} s, {ev.passby_count} pass-bys", flush=True)
         started = time.perf_counter()
         d = diagnose(measurement, scenario, plots=False, effects=args.catalogue, workers=args.workers)
         wall = time.perf_counter() - started
