@@ -213,7 +213,9 @@ class Evaluator:
                 moved = (sim.settle_distance_m - settle) / max(model.speed_m_s, 1e-12)   # the new clock's 0 on the old
                 new = dataclasses.replace(model.scenario, simulation=dataclasses.replace(
                     sim, settle_distance_m=settle, duration_s=duration + max(0.0, start - moved)))
+                counted = model.passby_count
                 self.models[i] = RunModel(self.runs[i], new)
+                self.models[i].passby_count = counted          # the coarse pass-bys count too
                 self.shift_s[i] += moved
                 iterations[i] += 1
                 changed.append(i)
