@@ -15,7 +15,7 @@ Exits 1 when fewer than 16 of 18 are named right or the median reduction is
 below 0.6 (the targets for the full trial).
 
     python benchmarks/bench_blind_trial.py [--effects E ...] [--per-effect 2] [--seed 5]
-        [--mode model_form_error|inverse] [--no-realistic]
+        [--mode model_form_error|inverse] [--no-realistic] [--catalogue E ...]
 """
 from __future__ import annotations
 
@@ -35,9 +35,12 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--mode", choices=MODES, default="model_form_error")
     parser.add_argument("--no-realistic", action="store_true")
+    parser.add_argument("--catalogue", nargs="+", default=None,
+                        help="effects the diagnosis fits (default: all; a subset is faster, and says less)")
     args = parser.parse_args()
     scenario = load_scenario(None, TRIAL_OVERRIDES)
-    print(f"mode {args.mode}, {'short' if args.no_realistic else 'realistic'} records, seed {args.seed}")
+    print(f"mode {args.mode}, {'short' if args.no_realistic else 'realistic'} records, seed {args.seed}, "
+          f"catalogue: {' '.join(args.catalogue or ['all'])}")
     print("| truth | diagnosed | combination | held-out gap before (dB) | after (dB) | reduction | wall s |")
     print("| --- | --- | --- | ---: | ---: | ---: | ---: |")
     cases = []
@@ -46,7 +49,8 @@ def main() -> int:
             started = time.perf_counter()
             with tempfile.TemporaryDirectory() as tmp:
                 result = blind_trial(scenario, tmp, effects=[effect], seed=args.seed + 100 * j + k,
-                                     mode=args.mode, realistic=not args.no_realistic)
+                                     mode=args.mode, realistic=not args.no_realistic,
+                                     diagnose_options={"effects": args.catalogue} if args.catalogue else None)
             case = result.cases[0]
             cases.append(case)
             print(f"| {effect} | {case.diagnosed} | {' + '.join(case.combination) or '-'} | "
