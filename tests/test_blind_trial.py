@@ -56,11 +56,13 @@ def test_diagnosis_json_report_and_figures_follow_the_contract(trial, scenario, 
     common.add_argument("--quiet", action="store_true")
     register(commands, common)
     args = parser.parse_args(["diagnose", str(out / "case_01" / "measurement"), "--out", str(tmp_path / "d"),
-                              "--effects", "soil_damping", "soil_layer", "--quiet",
+                              "--effects", "soil_damping", "soil_layer", "--quiet", "--no-combine",
                               *[f"--set={k}={v}" for k, v in TRIAL_OVERRIDES.items()]])
     args.func(args)
     d = json.loads((tmp_path / "d" / "diagnosis.json").read_text())
-    assert set(d) >= {"where", "ranking"}
+    assert set(d) >= {"where", "ranking", "combination"}
+    # --no-combine: the winner alone, no second effect tried
+    assert [e["effect"] for e in d["combination"]["effects"]] == ["soil_damping"] and not d["combination"]["tried"]
     assert set(d["where"]) >= {"map_db", "share_of_residual", "top_cells", "path", "sensors", "bands_hz", "windows"}
     for entry in d["ranking"]:
         assert set(entry) >= {"effect", "parameters", "gap_before", "gap_after", "heldout_gap_after"}
