@@ -98,7 +98,18 @@ DEFAULT_MAX_EVALUATIONS = None
 
 
 def split_runs(runs: Sequence) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """(fitted, held-out) run indices (module docstring)."""
+    """(fitted, held-out) run indices (module docstring).
+
+    Parameters
+    ----------
+    runs : sequence of Run
+        The runs (their conditions and names).
+
+    Returns
+    -------
+    (tuple of int, tuple of int)
+        Indices of the fitted and of the held-out runs.
+    """
     order = sorted(range(len(runs)), key=lambda i: (runs[i].conditions.speed_m_s,
                                                    runs[i].conditions.tyre_stiffness_n_per_m, runs[i].name))
     n = len(order)

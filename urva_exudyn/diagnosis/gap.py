@@ -74,7 +74,15 @@ SILENT_FRACTION = 0.01
 
 @dataclass(frozen=True)
 class Window:
-    """A time window on the simulation's clock, [start_s, end_s)."""
+    """A time window on the simulation's clock, [start_s, end_s).
+
+    Attributes
+    ----------
+    name : str
+        ``before``, ``contact_leading``, ..., ``decay``, ``unsimulated_before``/``_after``.
+    start_s, end_s : float
+        Its ends, s.
+    """
 
     name: str
     start_s: float
@@ -83,7 +91,29 @@ class Window:
 
 @dataclass(frozen=True)
 class RunGap:
-    """The cells of one run: arrays of shape (n_channels, n_windows, n_bands)."""
+    """The cells of one run: arrays of shape (n_channels, n_windows, n_bands).
+
+    Attributes
+    ----------
+    run : str
+        The run's name.
+    channels : tuple of str
+        Its channels.
+    windows : tuple of Window
+        Its windows, in time order.
+    bands : ThirdOctaveBands
+        The bands.
+    meas_energy, sim_energy, residual_energy : numpy.ndarray
+        Band energies of measurement, model and their difference (u^2 s).
+    gap_db : numpy.ndarray
+        Cell gaps, dB.
+    weight : numpy.ndarray
+        Cell weights (module docstring).
+    shift_s : float
+        The alignment's shift, s.
+    correlation : float
+        The alignment's correlation.
+    """
 
     run: str
     channels: tuple[str, ...]
@@ -198,6 +228,24 @@ def band_energies(x: np.ndarray, rate_hz: float, time_s: np.ndarray, windows: Se
 
     Energy ``sum x^2 dt`` of the window's samples, split over the bands by the
     periodogram of the zero-padded window (one FFT per window, all channels at once).
+
+    Parameters
+    ----------
+    x : array (n_channels, n_t)
+        The signals (any unit u).
+    rate_hz : float
+        Sample rate, Hz.
+    time_s : array (n_t,)
+        Their time axis, s.
+    windows : sequence of Window
+        The windows.
+    bands : ThirdOctaveBands
+        The bands.
+
+    Returns
+    -------
+    numpy.ndarray
+        Energies, u^2 s.
     """
     x = np.atleast_2d(np.asarray(x, dtype=float))
     dt = 1.0 / rate_hz
@@ -260,7 +308,26 @@ def run_gap(aligned, phase_times_s: Sequence[np.ndarray | None], *, run: str = "
 
 
 def cells(run, channels, windows, bands, e_meas, e_sim, e_res, shift_s=0.0, correlation=float("nan")) -> RunGap:
-    """A :class:`RunGap` from band energies: gap in dB and weights (module docstring)."""
+    """A :class:`RunGap` from band energies: gap in dB and weights (module docstring).
+
+    Parameters
+    ----------
+    run : str
+        The run's name.
+    channels, windows, bands
+        Names of the channels, the windows and the bands.
+    e_meas, e_sim, e_res : array (n_channels, n_windows, n_bands)
+        Band energies of the measurement, the model and their difference.
+    shift_s : float
+        The alignment's shift, s.
+    correlation : float
+        The alignment's correlation.
+
+    Returns
+    -------
+    RunGap
+        The cells.
+    """
     peak = e_meas.reshape(e_meas.shape[0], -1).max(axis=1)
     eps = DYNAMIC_RANGE * np.maximum(peak, 1e-300)[:, None, None]
     gap = 10.0 * np.log10((e_meas + eps) / (e_sim + eps))
@@ -272,7 +339,20 @@ def cells(run, channels, windows, bands, e_meas, e_sim, e_res, shift_s=0.0, corr
 
 
 def scalar_gap(gaps: Sequence[RunGap], channels: Sequence[str] | None = None) -> float:
-    """Energy-weighted RMS of the cell gaps in dB over runs (and optionally some channels only)."""
+    """Energy-weighted RMS of the cell gaps in dB over runs (and optionally some channels only).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    channels : sequence of str, optional
+        Only these channels.
+
+    Returns
+    -------
+    float
+        The scalar gap, dB.
+    """
     num = den = 0.0
     for g in gaps:
         rows = [i for i, c in enumerate(g.channels) if channels is None or c in channels]
@@ -283,7 +363,20 @@ def scalar_gap(gaps: Sequence[RunGap], channels: Sequence[str] | None = None) ->
 
 
 def signed_gap(gaps: Sequence[RunGap], channels: Sequence[str]) -> float:
-    """Energy-weighted mean cell gap in dB (positive: the measurement is louder than the model)."""
+    """Energy-weighted mean cell gap in dB (positive: the measurement is louder than the model).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    channels : sequence of str
+        The channels.
+
+    Returns
+    -------
+    float
+        The signed gap, dB.
+    """
     num = den = 0.0
     for g in gaps:
         rows = [i for i, c in enumerate(g.channels) if c in channels]
@@ -293,13 +386,35 @@ def signed_gap(gaps: Sequence[RunGap], channels: Sequence[str]) -> float:
 
 
 def residual_vector(gaps: Sequence[RunGap]) -> np.ndarray:
-    """``sqrt(w / sum w) * gap`` over all cells of all runs: its squared norm is ``scalar_gap**2``."""
+    """``sqrt(w / sum w) * gap`` over all cells of all runs: its squared norm is ``scalar_gap**2``.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        The residual vector, dB.
+    """
     den = sum(float(np.sum(g.weight)) for g in gaps) or 1.0
     return np.concatenate([(np.sqrt(g.weight / den) * g.gap_db).ravel() for g in gaps])
 
 
 def noise_gap_db(gaps: Sequence[RunGap]) -> float:
-    """The gap that pre-event content taken as noise would leave with a perfect model (module docstring)."""
+    """The gap that pre-event content taken as noise would leave with a perfect model (module docstring).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    float
+        The noise gap, dB (0 without a ``before`` window).
+    """
     num = den = 0.0
     for g in gaps:
         names = g.window_names
@@ -394,8 +509,22 @@ def gap_map(gaps: Sequence[RunGap], *, ground_distance_m: Mapping[str, float] | 
             top: int = 5, noise_db: float | None = None) -> GapMap:
     """Combine the runs' cells into the map, the named top cells and the path (see :class:`GapMap`).
 
-    ``ground_distance_m``: distance of each ground sensor from the track centreline; sensors not
-    in it are vehicle (source) sensors.
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    ground_distance_m : mapping of str to float, optional
+        Distance of each ground sensor from the track centreline, m; sensors not in it are vehicle
+        (source) sensors.
+    top : int
+        Cells named.
+    noise_db : float, optional
+        The noise gap, dB (default: computed from ``gaps``).
+
+    Returns
+    -------
+    GapMap
+        The map, with the silent-energy share and the sensor-balanced gap.
     """
     sensors = tuple(dict.fromkeys(c for g in gaps for c in g.channels))
     windows = window_order(gaps)
@@ -522,7 +651,23 @@ PATH_THRESHOLD_DB = 1.0
 
 def along_path(gaps: Sequence[RunGap], sensors: Sequence[str], distance_m: Mapping[str, float]) -> dict:
     """The gap along the path: source (vehicle sensors), track-to-soil (nearest ground sensor),
-    propagation (signed gap change from the nearest to the farthest ground sensor), in words."""
+    propagation (signed gap change from the nearest to the farthest ground sensor), in words.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    sensors : sequence of str
+        The sensors.
+    distance_m : mapping of str to float
+        Distance of each ground sensor from the centreline, m.
+
+    Returns
+    -------
+    dict
+        ``source_db``, ``track_to_soil_db``, ``propagation_change_db`` (dB or None), the sensor lists and
+        ``verdict``.
+    """
     vehicle = [s for s in sensors if s not in distance_m]
     ground = sorted((s for s in sensors if s in distance_m), key=lambda s: abs(distance_m[s]))
     out: dict = {"source_sensors": vehicle, "ground_sensors": ground}
@@ -550,7 +695,17 @@ def along_path(gaps: Sequence[RunGap], sensors: Sequence[str], distance_m: Mappi
 
 
 def plot_gap_map(gmap: GapMap, path, *, title: str = "gap: measured minus model (dB)") -> None:
-    """Heat maps, one per sensor: windows (rows) x bands (columns), colour = gap in dB."""
+    """Heat maps, one per sensor: windows (rows) x bands (columns), colour = gap in dB.
+
+    Parameters
+    ----------
+    gmap : GapMap
+        The map.
+    path : path
+        The PNG file.
+    title : str
+        The figure's title.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
