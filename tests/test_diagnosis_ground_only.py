@@ -18,7 +18,7 @@ def test_with_ground_sensors_only_the_diagnosis_names_a_soil_effect_and_says_wha
     truth = generate_case(scenario, tmp_path / "case", rng=np.random.default_rng(2), effect_name="soil_damping",
                           ground_only=True)
     d = diagnose(tmp_path / "case" / "measurement", scenario, out=tmp_path / "d", plots=False,
-                 effects=["soil_damping", "rail_roughness"], max_evaluations=2, combine=False)
+                 effects=["soil_damping", "rail_roughness"], max_evaluations=4, combine=False)
     assert not d.evaluator.has_vehicle_sensor
     assert d.winner == "soil_damping"
     q = d.ranking.fits[0].parameters["quality_factor"]
