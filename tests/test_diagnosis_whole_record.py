@@ -97,3 +97,14 @@ def test_padded_record_is_zero_outside_the_simulated_samples():
     inside = (p.time_s > 0.1 - 1e-9) & (p.time_s < t[-1] + 1e-9)
     assert np.all(p.signals["a"][inside] == 1.0) and np.all(p.signals["a"][~inside] == 0.0)
     assert padded_record(rec, 0.1, t[-1]) is rec
+
+
+@pytest.mark.slow          # waits for the connection's 10 s timeout
+def test_an_unreachable_dask_scheduler_is_an_input_error_naming_it():
+    from pathlib import Path
+
+    from urva_exudyn.diagnosis.evaluator import Evaluator
+    from urva_exudyn.errors import InputError
+    from urva_exudyn.measurement import Measurement
+    with pytest.raises(InputError, match="--scheduler"):
+        Evaluator(Measurement(Path("."), ()), None, scheduler="tcp://127.0.0.1:9")
