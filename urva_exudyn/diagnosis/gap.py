@@ -61,16 +61,28 @@ from scipy.fft import next_fast_len, rfft, rfftfreq
 
 from ..metrics import ThirdOctaveBands, third_octave_bands
 
+__all__ = ["DEFAULT_BANDS_HZ", "DYNAMIC_RANGE", "MIN_WINDOW_S", "PATH_THRESHOLD_DB", "SHORTEST_WINDOW_S", "SILENT_FRACTION", "WINDOW_NAMES", "Cell", "GapMap", "RunGap", "Window", "along_path", "balanced_gap", "band_energies", "cells", "gap_map", "noise_gap_db", "phase_windows", "plot_gap_map", "residual_vector", "run_gap", "scalar_gap", "sensor_gaps", "signed_gap", "silent_share", "wheel_groups", "window_order"]
+
 DYNAMIC_RANGE = 1e-4
 DEFAULT_BANDS_HZ = (16.0, 500.0)
 MIN_WINDOW_S = 0.02
 SHORTEST_WINDOW_S = 0.002
 WINDOW_NAMES = ("before", "contact_leading", "between", "contact_trailing", "decay")
+#: a cell where the model holds less than this fraction of the measured energy: the model predicts none there
+SILENT_FRACTION = 0.01
 
 
 @dataclass(frozen=True)
 class Window:
-    """A time window on the simulation's clock, [start_s, end_s)."""
+    """A time window on the simulation's clock, [start_s, end_s).
+
+    Attributes
+    ----------
+    name : str
+        ``before``, ``contact_leading``, ..., ``decay``, ``unsimulated_before``/``_after``.
+    start_s, end_s : float
+        Its ends, s.
+    """
 
     name: str
     start_s: float
@@ -79,7 +91,29 @@ class Window:
 
 @dataclass(frozen=True)
 class RunGap:
-    """The cells of one run: arrays of shape (n_channels, n_windows, n_bands)."""
+    """The cells of one run: arrays of shape (n_channels, n_windows, n_bands).
+
+    Attributes
+    ----------
+    run : str
+        The run's name.
+    channels : tuple of str
+        Its channels.
+    windows : tuple of Window
+        Its windows, in time order.
+    bands : ThirdOctaveBands
+        The bands.
+    meas_energy, sim_energy, residual_energy : numpy.ndarray
+        Band energies of measurement, model and their difference (u^2 s).
+    gap_db : numpy.ndarray
+        Cell gaps, dB.
+    weight : numpy.ndarray
+        Cell weights (module docstring).
+    shift_s : float
+        The alignment's shift, s.
+    correlation : float
+        The alignment's correlation.
+    """
 
     run: str
     channels: tuple[str, ...]
@@ -95,38 +129,96 @@ class RunGap:
 
     @property
     def window_names(self) -> tuple[str, ...]:
+        """The windows' names, in time order."""
         return tuple(w.name for w in self.windows)
 
 
+def wheel_groups(phase_times_s: Sequence[np.ndarray | None], *, min_window_s: float = MIN_WINDOW_S
+                 ) -> list[tuple[float, float]]:
+    """The contact spans of the wheel groups: wheels whose contact windows overlap or lie closer than
+    ``min_window_s`` form one group (e.g. the two wheels of an axle, or wheels of a bogie at speed).
+
+    Parameters
+    ----------
+    phase_times_s : sequence of array (4,) or None
+        The four contact phase times (paper Figure 11) of each contact wheel, in s; None for a wheel
+        that does not meet the step.
+    min_window_s : float
+        Shortest contact window, in s.
+
+    Returns
+    -------
+    list of (float, float)
+        (start, end) of each group's contact window, in time order, in s.
+    """
+    spans = sorted((float(p[0]), max(float(p[3]), float(p[0]) + min_window_s))
+                   for p in phase_times_s if p is not None)
+    groups: list[list[float]] = []
+    for start, end in spans:
+        if groups and start < groups[-1][1] + min_window_s:
+            groups[-1][1] = max(groups[-1][1], end)
+        else:
+            groups.append([start, end])
+    return [(a, b) for a, b in groups]
+
+
+def _contact_names(n: int) -> list[str]:
+    if n == 1:
+        return ["contact_leading"]
+    return ["contact_leading"] + [f"contact_{k}" for k in range(2, n)] + ["contact_trailing"]
+
+
 def phase_windows(time_s: np.ndarray, phase_times_s: Sequence[np.ndarray | None], *,
-                  min_window_s: float = MIN_WINDOW_S) -> tuple[Window, ...]:
-    """The time windows of a record (module docstring) from the contact phase times of the
-    leading wheel and, if given, the trailing wheel (each the four phase times of Figure 11)."""
-    t0, t1 = float(time_s[0]), float(time_s[-1]) + float(time_s[1] - time_s[0])
-    phases = [p for p in phase_times_s if p is not None and float(p[0]) < t1]
-    if not phases:
-        return (Window("decay", t0, t1),)
-    windows: list[Window] = []
-    lead = phases[0]
-    cursor = t0
-    windows.append(Window("before", t0, float(lead[0])))
-    lead_end = max(float(lead[3]), float(lead[0]) + min_window_s)
-    windows.append(Window("contact_leading", float(lead[0]), lead_end))
-    cursor = lead_end
-    if len(phases) > 1:
-        trail = phases[1]
-        if float(trail[0]) > cursor:
-            windows.append(Window("between", cursor, float(trail[0])))
-        start = max(cursor, float(trail[0]))
-        end = max(float(trail[3]), start + min_window_s)
-        windows.append(Window("contact_trailing", start, end))
-        cursor = end
-    windows.append(Window("decay", cursor, t1))
+                  min_window_s: float = MIN_WINDOW_S,
+                  simulated_s: tuple[float, float] | None = None) -> tuple[Window, ...]:
+    """The time windows of a record (module docstring).
+
+    Parameters
+    ----------
+    time_s : array
+        The record's uniform time axis, in s (simulation's clock).
+    phase_times_s : sequence of array (4,) or None
+        The four contact phase times of each contact wheel (leading first), in s.
+    min_window_s : float
+        Shortest contact window, in s.
+    simulated_s : (float, float), optional
+        The simulated span, in s: outside it the windows are ``unsimulated_before`` and
+        ``unsimulated_after`` (the model silent there); default: the whole record is simulated.
+
+    Returns
+    -------
+    tuple of Window
+        ``before``, then each wheel group's contact (``contact_leading``, ``contact_2`` ...,
+        ``contact_trailing``) with ``between`` (one gap) or ``between_1`` ... (several) between
+        them, then ``decay``; windows the record does not reach or shorter than 2 ms are left out.
+    """
+    dt = float(time_s[1] - time_s[0])
+    t0, t1 = float(time_s[0]), float(time_s[-1]) + dt
+    s0, s1 = (t0, t1) if simulated_s is None else (max(t0, float(simulated_s[0])),
+                                                    min(t1, float(simulated_s[1]) + dt))
+    groups = [g for g in wheel_groups(phase_times_s, min_window_s=min_window_s) if g[0] < s1]
+    windows: list[Window] = [Window("unsimulated_before", t0, s0)]
+    if not groups:
+        windows.append(Window("decay", s0, s1))
+    else:
+        names = _contact_names(len(groups))
+        windows.append(Window("before", s0, groups[0][0]))
+        cursor = groups[0][0]
+        for k, ((start, end), name) in enumerate(zip(groups, names)):
+            start = max(cursor, start)
+            if k:
+                between = "between" if len(groups) == 2 else f"between_{k}"
+                windows.append(Window(between, cursor, start))
+            windows.append(Window(name, start, max(end, start + min_window_s)))
+            cursor = max(end, start + min_window_s)
+        windows.append(Window("decay", cursor, s1))
+    windows.append(Window("unsimulated_after", s1, t1))
     out = []
     for w in windows:
-        start, end = max(w.start_s, t0), min(w.end_s, t1)
-        if end - start >= SHORTEST_WINDOW_S:
-            out.append(Window(w.name, start, end))
+        lo = max(w.start_s, t0 if w.name.startswith("unsimulated") else s0)
+        hi = min(w.end_s, t1 if w.name.startswith("unsimulated") else s1)
+        if hi - lo >= SHORTEST_WINDOW_S:
+            out.append(Window(w.name, lo, hi))
     return tuple(out)
 
 
@@ -136,6 +228,24 @@ def band_energies(x: np.ndarray, rate_hz: float, time_s: np.ndarray, windows: Se
 
     Energy ``sum x^2 dt`` of the window's samples, split over the bands by the
     periodogram of the zero-padded window (one FFT per window, all channels at once).
+
+    Parameters
+    ----------
+    x : array (n_channels, n_t)
+        The signals (any unit u).
+    rate_hz : float
+        Sample rate, Hz.
+    time_s : array (n_t,)
+        Their time axis, s.
+    windows : sequence of Window
+        The windows.
+    bands : ThirdOctaveBands
+        The bands.
+
+    Returns
+    -------
+    numpy.ndarray
+        Energies, u^2 s.
     """
     x = np.atleast_2d(np.asarray(x, dtype=float))
     dt = 1.0 / rate_hz
@@ -162,11 +272,33 @@ def band_energies(x: np.ndarray, rate_hz: float, time_s: np.ndarray, windows: Se
 
 
 def run_gap(aligned, phase_times_s: Sequence[np.ndarray | None], *, run: str = "",
-            bands_hz: tuple[float, float] = DEFAULT_BANDS_HZ, min_window_s: float = MIN_WINDOW_S) -> RunGap:
-    """The cells of one aligned run (module docstring)."""
+            bands_hz: tuple[float, float] = DEFAULT_BANDS_HZ, min_window_s: float = MIN_WINDOW_S,
+            simulated_s: tuple[float, float] | None = None) -> RunGap:
+    """The cells of one aligned run (module docstring).
+
+    Parameters
+    ----------
+    aligned : Aligned
+        Simulation and measurement of the run on one grid.
+    phase_times_s : sequence of array (4,) or None
+        Contact phase times of the wheels, leading first, in s (simulation's clock).
+    run : str
+        The run's name.
+    bands_hz : (float, float)
+        Range of the one-third-octave bands, in Hz.
+    min_window_s : float
+        Shortest contact window, in s.
+    simulated_s : (float, float), optional
+        The simulated span, in s (outside it: ``unsimulated_*`` windows).
+
+    Returns
+    -------
+    RunGap
+        The run's cells.
+    """
     channels = tuple(aligned.meas)
     bands = third_octave_bands(*bands_hz)
-    windows = phase_windows(aligned.time_s, phase_times_s, min_window_s=min_window_s)
+    windows = phase_windows(aligned.time_s, phase_times_s, min_window_s=min_window_s, simulated_s=simulated_s)
     sim = np.vstack([aligned.sim[c] for c in channels])
     meas = np.vstack([aligned.meas[c] for c in channels])
     e_sim = band_energies(sim, aligned.rate_hz, aligned.time_s, windows, bands)
@@ -176,7 +308,26 @@ def run_gap(aligned, phase_times_s: Sequence[np.ndarray | None], *, run: str = "
 
 
 def cells(run, channels, windows, bands, e_meas, e_sim, e_res, shift_s=0.0, correlation=float("nan")) -> RunGap:
-    """A :class:`RunGap` from band energies: gap in dB and weights (module docstring)."""
+    """A :class:`RunGap` from band energies: gap in dB and weights (module docstring).
+
+    Parameters
+    ----------
+    run : str
+        The run's name.
+    channels, windows, bands
+        Names of the channels, the windows and the bands.
+    e_meas, e_sim, e_res : array (n_channels, n_windows, n_bands)
+        Band energies of the measurement, the model and their difference.
+    shift_s : float
+        The alignment's shift, s.
+    correlation : float
+        The alignment's correlation.
+
+    Returns
+    -------
+    RunGap
+        The cells.
+    """
     peak = e_meas.reshape(e_meas.shape[0], -1).max(axis=1)
     eps = DYNAMIC_RANGE * np.maximum(peak, 1e-300)[:, None, None]
     gap = 10.0 * np.log10((e_meas + eps) / (e_sim + eps))
@@ -188,7 +339,20 @@ def cells(run, channels, windows, bands, e_meas, e_sim, e_res, shift_s=0.0, corr
 
 
 def scalar_gap(gaps: Sequence[RunGap], channels: Sequence[str] | None = None) -> float:
-    """Energy-weighted RMS of the cell gaps in dB over runs (and optionally some channels only)."""
+    """Energy-weighted RMS of the cell gaps in dB over runs (and optionally some channels only).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    channels : sequence of str, optional
+        Only these channels.
+
+    Returns
+    -------
+    float
+        The scalar gap, dB.
+    """
     num = den = 0.0
     for g in gaps:
         rows = [i for i, c in enumerate(g.channels) if channels is None or c in channels]
@@ -199,7 +363,20 @@ def scalar_gap(gaps: Sequence[RunGap], channels: Sequence[str] | None = None) ->
 
 
 def signed_gap(gaps: Sequence[RunGap], channels: Sequence[str]) -> float:
-    """Energy-weighted mean cell gap in dB (positive: the measurement is louder than the model)."""
+    """Energy-weighted mean cell gap in dB (positive: the measurement is louder than the model).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    channels : sequence of str
+        The channels.
+
+    Returns
+    -------
+    float
+        The signed gap, dB.
+    """
     num = den = 0.0
     for g in gaps:
         rows = [i for i, c in enumerate(g.channels) if c in channels]
@@ -209,13 +386,35 @@ def signed_gap(gaps: Sequence[RunGap], channels: Sequence[str]) -> float:
 
 
 def residual_vector(gaps: Sequence[RunGap]) -> np.ndarray:
-    """``sqrt(w / sum w) * gap`` over all cells of all runs: its squared norm is ``scalar_gap**2``."""
+    """``sqrt(w / sum w) * gap`` over all cells of all runs: its squared norm is ``scalar_gap**2``.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        The residual vector, dB.
+    """
     den = sum(float(np.sum(g.weight)) for g in gaps) or 1.0
     return np.concatenate([(np.sqrt(g.weight / den) * g.gap_db).ravel() for g in gaps])
 
 
 def noise_gap_db(gaps: Sequence[RunGap]) -> float:
-    """The gap that pre-event content taken as noise would leave with a perfect model (module docstring)."""
+    """The gap that pre-event content taken as noise would leave with a perfect model (module docstring).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    float
+        The noise gap, dB (0 without a ``before`` window).
+    """
     num = den = 0.0
     for g in gaps:
         names = g.window_names
@@ -248,6 +447,7 @@ class Cell:
     share: float
 
     def text(self) -> str:
+        """The cell in words: sensor, band, window, gap and share of the residual."""
         return (f"{self.sensor}, {self.band_hz:g} Hz band, {self.window}: {self.gap_db:+.1f} dB, "
                 f"{100 * self.share:.0f} % of the residual")
 
@@ -275,10 +475,19 @@ class GapMap:
     top_cells: tuple[Cell, ...]
     path: Mapping[str, object]
     noise_gap_db: float
+    silent_share: float = 0.0
+    balanced_gap: float = 0.0
+
+    @property
+    def silent_text(self) -> str:
+        """``"x % of the measured energy lies where the model predicts none"``."""
+        return f"{100 * self.silent_share:.1f} % of the measured energy lies where the model predicts none"
 
     def to_json(self) -> dict:
+        """The map as JSON-ready dicts and lists (NaN as null)."""
         return {
-            "gap_db": self.gap, "noise_gap_db": self.noise_gap_db,
+            "gap_db": self.gap, "balanced_gap_db": self.balanced_gap, "noise_gap_db": self.noise_gap_db,
+            "silent_share": self.silent_share, "silent_text": self.silent_text,
             "sensors": list(self.sensors), "windows": list(self.windows),
             "bands_hz": [float(b) for b in self.band_hz],
             "map_db": _nan_to_none(np.round(self.gap_db, 3)),
@@ -300,11 +509,25 @@ def gap_map(gaps: Sequence[RunGap], *, ground_distance_m: Mapping[str, float] | 
             top: int = 5, noise_db: float | None = None) -> GapMap:
     """Combine the runs' cells into the map, the named top cells and the path (see :class:`GapMap`).
 
-    ``ground_distance_m``: distance of each ground sensor from the track centreline; sensors not
-    in it are vehicle (source) sensors.
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    ground_distance_m : mapping of str to float, optional
+        Distance of each ground sensor from the track centreline, m; sensors not in it are vehicle
+        (source) sensors.
+    top : int
+        Cells named.
+    noise_db : float, optional
+        The noise gap, dB (default: computed from ``gaps``).
+
+    Returns
+    -------
+    GapMap
+        The map, with the silent-energy share and the sensor-balanced gap.
     """
     sensors = tuple(dict.fromkeys(c for g in gaps for c in g.channels))
-    windows = tuple(n for n in WINDOW_NAMES if any(n in g.window_names for g in gaps))
+    windows = window_order(gaps)
     bands = gaps[0].bands
     shape = (len(sensors), len(windows), bands.centre_hz.size)
     num, den, res = np.zeros(shape), np.zeros(shape), np.zeros(shape)
@@ -328,7 +551,98 @@ def gap_map(gaps: Sequence[RunGap], *, ground_distance_m: Mapping[str, float] | 
     path = along_path(gaps, sensors, distances)
     return GapMap(sensors=sensors, windows=windows, band_hz=bands.nominal_hz, gap_db=mean, share=share,
                   gap=scalar_gap(gaps), by_sensor=by_sensor, top_cells=top_cells, path=path,
-                  noise_gap_db=noise_gap_db(gaps) if noise_db is None else noise_db)
+                  noise_gap_db=noise_gap_db(gaps) if noise_db is None else noise_db,
+                  silent_share=silent_share(gaps), balanced_gap=balanced_gap(gaps))
+
+
+def window_order(gaps: Sequence[RunGap]) -> tuple[str, ...]:
+    """The window names of all runs in time order (each run's windows are in time order; runs with more
+    wheel groups or unsimulated spans add their names where they fall).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    tuple of str
+        Every window name once.
+    """
+    order: list[str] = []
+    for g in gaps:
+        previous = None
+        for name in g.window_names:
+            if name not in order:
+                order.insert(order.index(previous) + 1 if previous is not None else 0, name)
+            previous = name
+    return tuple(order)
+
+
+def silent_share(gaps: Sequence[RunGap], channels: Sequence[str] | None = None) -> float:
+    """Share of the measured energy in cells where the model predicts none (less than
+    :data:`SILENT_FRACTION` of the measured energy, outside the simulated span included).
+
+    Each channel of each run counts alike: the share is the mean over channels of the measured energy
+    in such cells over the channel's measured energy.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    channels : sequence of str, optional
+        Only these channels.
+
+    Returns
+    -------
+    float
+        The share, 0 to 1.
+    """
+    shares = []
+    for g in gaps:
+        for i, c in enumerate(g.channels):
+            if channels is not None and c not in channels:
+                continue
+            e_meas, e_sim = g.meas_energy[i], g.sim_energy[i]
+            total = float(e_meas.sum())
+            if total > 0:
+                shares.append(float(e_meas[e_sim < SILENT_FRACTION * e_meas].sum()) / total)
+    return float(np.mean(shares)) if shares else 0.0
+
+
+def sensor_gaps(gaps: Sequence[RunGap]) -> dict[str, float]:
+    """The scalar gap of each sensor over the runs, in dB.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    dict of str to float
+        Sensor name -> :func:`scalar_gap` over its cells, dB.
+    """
+    sensors = dict.fromkeys(c for g in gaps for c in g.channels)
+    return {s: scalar_gap(gaps, [s]) for s in sensors}
+
+
+def balanced_gap(gaps: Sequence[RunGap]) -> float:
+    """The sensor-balanced gap: RMS over sensors of each sensor's scalar gap, in dB (every sensor weighs
+    the same, whatever its energy: the decision's gap).
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+
+    Returns
+    -------
+    float
+        ``sqrt(mean_s G_s^2)``, dB.
+    """
+    values = list(sensor_gaps(gaps).values())
+    return float(np.sqrt(np.mean(np.square(values)))) if values else 0.0
 
 
 #: a path stage whose gap is below this (dB) holds no gap of its own
@@ -337,7 +651,23 @@ PATH_THRESHOLD_DB = 1.0
 
 def along_path(gaps: Sequence[RunGap], sensors: Sequence[str], distance_m: Mapping[str, float]) -> dict:
     """The gap along the path: source (vehicle sensors), track-to-soil (nearest ground sensor),
-    propagation (signed gap change from the nearest to the farthest ground sensor), in words."""
+    propagation (signed gap change from the nearest to the farthest ground sensor), in words.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells.
+    sensors : sequence of str
+        The sensors.
+    distance_m : mapping of str to float
+        Distance of each ground sensor from the centreline, m.
+
+    Returns
+    -------
+    dict
+        ``source_db``, ``track_to_soil_db``, ``propagation_change_db`` (dB or None), the sensor lists and
+        ``verdict``.
+    """
     vehicle = [s for s in sensors if s not in distance_m]
     ground = sorted((s for s in sensors if s in distance_m), key=lambda s: abs(distance_m[s]))
     out: dict = {"source_sensors": vehicle, "ground_sensors": ground}
@@ -365,7 +695,17 @@ def along_path(gaps: Sequence[RunGap], sensors: Sequence[str], distance_m: Mappi
 
 
 def plot_gap_map(gmap: GapMap, path, *, title: str = "gap: measured minus model (dB)") -> None:
-    """Heat maps, one per sensor: windows (rows) x bands (columns), colour = gap in dB."""
+    """Heat maps, one per sensor: windows (rows) x bands (columns), colour = gap in dB.
+
+    Parameters
+    ----------
+    gmap : GapMap
+        The map.
+    path : path
+        The PNG file.
+    title : str
+        The figure's title.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
