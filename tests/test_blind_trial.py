@@ -40,10 +40,15 @@ def test_small_blind_trial_identifies_every_case(trial):
     assert scored["confusion"]["wheel_flat"]["wheel_flat"] == 1 and scored["top1_accuracy"] == 1.0
     truth = json.loads((out / "case_00" / "sealed" / "truth.json").read_text())
     assert truth["effect"] == "wheel_flat"
-    # the diagnosis of case 0 found the flat where it was put
+    # the diagnosis of case 0 found the flat where it was put: its depth, and each run's first impact
     found = result.cases[0].parameters
-    assert found["impact_x_m"] == pytest.approx(truth["parameters"]["impact_x_m"], abs=0.03)
     assert found["depth_m"] == pytest.approx(truth["parameters"]["depth_m"], rel=0.3)
+    diagnosis = json.loads((out / "case_00" / "diagnosis" / "diagnosis.json").read_text())
+    derived = next(e for e in diagnosis["ranking"] if e["effect"] == "wheel_flat")["derived"]
+    first_impacts = {k: v for k, v in derived.items() if k.startswith("first_impact_x_m[")}
+    assert first_impacts, derived
+    for value in first_impacts.values():      # m from the step
+        assert value == pytest.approx(truth["parameters"]["impact_x_m"], abs=0.03), first_impacts
 
 
 @pytest.mark.slow

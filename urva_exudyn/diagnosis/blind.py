@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .effects import CATALOGUE, EFFECTS, RailRoughness
+from .effects import CATALOGUE, EFFECTS, RailRoughness, virtual_effect
 from .model import RunModel
 
 __all__ = ["STANDARD_RUNS", "TRIAL_OVERRIDES", "RATE_HZ", "NOISE_FRACTION", "MODES", "REALISTIC_SETTLE_S",
@@ -94,17 +94,21 @@ def _away_from_one(rng, a=1.4, b=2.0):
 #: random parameters of each effect for the trial (inside the fit bounds, away from the null effect)
 DRAW = {
     "none": lambda rng: {},
+    # impact_x_m: where the flat first meets the rail, m from the step (a truth, not a fitted
+    # parameter: the diagnosis locates each run's phase; see effects.virtual_effect)
     "wheel_flat": lambda rng: {"depth_m": _log_uniform(rng, 2e-4, 8e-4), "impact_x_m": rng.uniform(-0.2, 0.2)},
     "rail_roughness": lambda rng: {"psd_level_m3": _log_uniform(rng, 3e-8, 1e-7), "slope": rng.uniform(2.5, 3.5)},
-    "voided_sleeper": lambda rng: {"sleeper_offset": float(rng.integers(-1, 2)),
-                                   "stiffness_ratio": _log_uniform(rng, 0.03, 0.2)},
+    "voided_sleeper": lambda rng: {"sleeper_offset": float(rng.integers(-1, 2)), "count": float(rng.integers(1, 5)),
+                                   "stiffness_ratio": _log_uniform(rng, 0.03, 0.2), "ballast_gap_m": 0.0},
     "track_stiffness": lambda rng: {"pad_factor": _away_from_one(rng), "ballast_factor": _away_from_one(rng)},
-    "other_wheels": lambda rng: {"spacing_m": rng.uniform(0.15, 0.25), "load_ratio": rng.uniform(0.5, 1.3)},
+    # a tram's next bogie: 8-15 m behind (seen only in records that cover it: realistic mode)
+    "other_wheels": lambda rng: {"spacing_m": rng.uniform(8.0, 15.0), "load_ratio": rng.uniform(0.5, 1.3),
+                                 "count": 1.0},
     "sleeper_coupling": lambda rng: {},
     "soil_layer": lambda rng: {"thickness_m": _log_uniform(rng, 0.5, 3.0), "layer_c_s_m_s": rng.uniform(70, 120),
                                "layer_quality_factor": _log_uniform(rng, 8.0, 30.0)},
     "soil_damping": lambda rng: {"quality_factor": _log_uniform(rng, 4.0, 6.5) if rng.random() < 0.5
-                                 else _log_uniform(rng, 30.0, 60.0)},
+                                 else _log_uniform(rng, 30.0, 60.0), "q_exponent": 0.0},
 }
 
 
@@ -233,7 +237,8 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
     from ..measurement import Run, write_measurement
     from .align import resample
     folder = Path(folder)
-    effect = effect if effect is not None else EFFECTS[effect_name]
+    if effect is None:
+        effect, values = virtual_effect(effect_name, values)
     if effect_name == "rail_roughness":
         effect = RailRoughness(seed=int(roughness_seed if roughness_seed is not None else rng.integers(2, 10**6)))
     rate = REALISTIC_RATE_HZ if realistic else RATE_HZ
