@@ -187,7 +187,13 @@ class RunModel:
         return state
 
     def keep_passby(self, key) -> None:
-        """Keep the pass-by cached under ``key`` when the model goes to a worker process."""
+        """Keep the pass-by cached under ``key`` when the model goes to a worker process.
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key of the pass-by (:func:`record_key`).
+        """
         if not hasattr(self, "_keep"):
             self._keep = set()
         self._keep.add(key)
@@ -236,12 +242,42 @@ class RunModel:
 
     def propagate(self, passby, soil=None, subdivisions=None):
         """Ground motion at the run's ground sensors: :func:`urva_exudyn.job.ground_motion`, the soil
-        stage of ``urva run`` with the scenario's ``[soil_model]`` (``soil`` replaces its soil,
-        ``subdivisions`` the advised sleeper mesh)."""
+        stage of ``urva run`` with the scenario's ``[soil_model]``.
+
+        Parameters
+        ----------
+        passby : PassBy
+            The pass-by whose sleeper forces (N) drive the soil.
+        soil : Soil or LayeredSoil, optional
+            Replaces the scenario's soil (None: the scenario's).
+        subdivisions : (int, int), optional
+            Subdisk mesh of a sleeper (None: the mesh advised for the soil).
+
+        Returns
+        -------
+        GroundMotion
+            Displacement (m) and velocity (m/s) at the receivers, one row per ground sensor.
+        """
         return ground_motion(self.scenario, passby, soil=soil, subdivisions=subdivisions)
 
     def record(self, passby, ground_displacement=None, ground_velocity=None) -> SimRecord:
-        """The run's channels from a pass-by and the ground motion at the receivers."""
+        """The run's channels from a pass-by and the ground motion at the receivers.
+
+        Parameters
+        ----------
+        passby : PassBy
+            The pass-by (the body sensors' channels).
+        ground_displacement : numpy.ndarray, optional
+            Displacement at the ground sensors, m, shape (sensors, samples); needed only with ground sensors.
+        ground_velocity : numpy.ndarray, optional
+            Velocity at the ground sensors, m/s, same shape.
+
+        Returns
+        -------
+        SimRecord
+            The simulated channels: body sensors in their own quantity, ground sensors in
+            displacement (m) or velocity (m/s; also for acceleration sensors, converted at alignment).
+        """
         signals, quantities = {}, {}
         for s in self.body_sensors:
             b = passby.bodies[s.body]
@@ -278,26 +314,77 @@ class RunModel:
         return self.record(passby, g.displacement_m, g.velocity_m_s)
 
     def cached_record(self, key, make) -> SimRecord:
-        """The record cached under ``key``, made by ``make()`` the first time."""
+        """The record cached under ``key``, made by ``make()`` the first time.
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key (:meth:`Effect.record_key`).
+        make : callable
+            ``make() -> SimRecord``, called only when nothing is cached under ``key``.
+
+        Returns
+        -------
+        SimRecord
+            The cached record.
+        """
         if key not in self._records:
             self._records[key] = make()
         return self._records[key]
 
     def has_passby(self, key) -> bool:
-        """Whether a pass-by is cached under ``key``."""
+        """Whether a pass-by is cached under ``key``.
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key.
+
+        Returns
+        -------
+        bool
+            True when one is cached.
+        """
         return key in self._passbys
 
     def store_passby(self, key, passby) -> None:
-        """Cache a pass-by simulated elsewhere (a worker process) under ``key`` (counted as simulated)."""
+        """Cache a pass-by simulated elsewhere (a worker process) under ``key`` (counted as simulated).
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key.
+        passby : PassBy
+            The pass-by.
+        """
         self._passbys[key] = passby
         self.passby_count += 1
 
     def has_record(self, key) -> bool:
-        """Whether a record is cached under ``key``."""
+        """Whether a record is cached under ``key``.
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key.
+
+        Returns
+        -------
+        bool
+            True when one is cached.
+        """
         return key in self._records
 
     def store_record(self, key, record: SimRecord) -> None:
-        """Cache a record made elsewhere (a worker process) under ``key``."""
+        """Cache a record made elsewhere (a worker process) under ``key``.
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key.
+        record : SimRecord
+            The record.
+        """
         self._records[key] = record
 
 
@@ -344,15 +431,36 @@ def record_key(effect: str, values: Mapping[str, float]) -> tuple:
 
 @dataclass(frozen=True)
 class Effect:
-    """Base of the catalogue: the base model (``none``)."""
+    """Base of the catalogue: the base model (``none``).
+
+    A subclass sets the fields below and overrides the hooks it needs: :meth:`grid`, :meth:`prepared`,
+    :meth:`derived`, :meth:`own_uncertainty` and :attr:`refine` for the fit; ``_apply`` (a record
+    effect, ``needs_passby`` False) or :meth:`passby_inputs` (a pass-by effect) for the model;
+    :meth:`record_key` when its record depends on more than its name and parameter values.
+
+    Parameters
+    ----------
+    name : str
+        Its name in ``diagnosis.json`` and on the command line.
+    stage : str
+        Where on the path it acts: ``source``, ``track``, ``soil`` (``none`` for the base model).
+    needs_passby : bool
+        True: a new pass-by is simulated for each parameter set; False: the run's cached base pass-by is
+        reused and only the soil stage, or nothing, is recomputed.
+    parameters : tuple of Parameter
+        Its fitted parameters (SI units, bounds and defaults).
+    description : str
+        One line for the report.
+    confused_with : str
+        What the effect cannot be told apart from with the run's sensors, and which measurement
+        separates them ("cannot be told apart from ...; separated by ..."), for the report.
+    """
 
     name: str = "none"
     stage: str = "none"
     needs_passby: bool = False
     parameters: tuple[Parameter, ...] = ()
     description: str = "no candidate effect: the base model"
-    #: what the effect cannot be told apart from with the run's sensors, and which measurement separates
-    #: them ("cannot be told apart from ...; separated by ..."), for the report
     confused_with: str = ""
 
     def defaults(self) -> dict:
@@ -394,7 +502,18 @@ class Effect:
         return out
 
     def grid(self, model: RunModel) -> list[dict]:
-        """Starting points of the fit (parameter dicts, SI units) for ``model``."""
+        """Starting points of the fit for ``model`` (discontinuous parameters are searched on it).
+
+        Parameters
+        ----------
+        model : RunModel
+            The model of the first fitted run (its geometry and the sensors' positions).
+
+        Returns
+        -------
+        list of dict
+            Parameter name -> value (SI units), one dict per starting point.  Default: the defaults.
+        """
         return [self.defaults()]
 
     @property
@@ -404,14 +523,40 @@ class Effect:
         return True
 
     def own_uncertainty(self, values: Mapping[str, float]) -> dict | None:
-        """Standard deviations of the parameters where the effect estimates them itself (None: the
-        fit's Jacobian gives them)."""
+        """Standard deviations of the parameters where the effect estimates them itself.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            The fitted parameter values (SI units).
+
+        Returns
+        -------
+        dict or None
+            Parameter name -> standard deviation (the parameter's unit); None (the default): the
+            fit's Jacobian gives them.
+        """
         return None
 
     def prepared(self, ev, fit_runs) -> Effect:
-        """The effect ready to be fitted on ``fit_runs`` of the evaluator ``ev``: effects that learn
-        something from those runs' data before the fit (``rail_roughness``: its realisation) return a
-        new instance; only the fitted runs' data may enter.  Default: itself."""
+        """The effect ready to be fitted on ``fit_runs`` of the evaluator ``ev``.
+
+        Effects that learn something from those runs' data before the fit (``rail_roughness``: its
+        realisation) return a new instance; only the fitted runs' data may enter.
+
+        Parameters
+        ----------
+        ev : Evaluator
+            The evaluator (:class:`urva_exudyn.diagnosis.evaluator.Evaluator`) holding the runs' models
+            and measured records.
+        fit_runs : sequence of int
+            Indices of the runs the effect is fitted on.
+
+        Returns
+        -------
+        Effect
+            The prepared effect.  Default: itself.
+        """
         return self
 
     def apply(self, model: RunModel, values: Mapping[str, float]) -> SimRecord:
@@ -436,15 +581,57 @@ class Effect:
         return model.from_passby(model.base_passby)
 
     def derived(self, values: Mapping[str, float], model: RunModel | None = None) -> dict:
-        """Quantities derived from the parameters, for the report."""
+        """Quantities derived from the parameters, for the report.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            Parameter values (SI units).
+        model : RunModel, optional
+            A run's model, for quantities that depend on the run (its soil, its geometry).
+
+        Returns
+        -------
+        dict
+            Name (with its SI unit in the name) -> value.  Default: empty.
+        """
         return {}
 
     def record_key(self, values: Mapping[str, float]) -> tuple:
-        """The cache key of the effect at ``values``."""
+        """The cache key of the effect at ``values``.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            Parameter values (SI units); checked, and completed with the defaults.
+
+        Returns
+        -------
+        tuple
+            :func:`record_key` of the effect's name and the values.
+        """
         return record_key(self.name, self.check(values))
 
     def passby_inputs(self, model: RunModel, values: dict) -> dict:
-        """For effects that need a pass-by: the keyword arguments of ``RunModel.passby``."""
+        """For effects that need a pass-by: the keyword arguments of :meth:`RunModel.passby`.
+
+        Parameters
+        ----------
+        model : RunModel
+            The run's model.
+        values : dict
+            The full, checked parameter set (SI units).
+
+        Returns
+        -------
+        dict
+            Some of ``scenario``, ``profile``, ``wheel_geometry``.
+
+        Raises
+        ------
+        NotImplementedError
+            For an effect that needs no pass-by (the base class).
+        """
         raise NotImplementedError
 
 
@@ -519,7 +706,24 @@ class StackedModel(RunModel):
 
     def passby(self, key=("none",), *, scenario=None, profile=None, wheel_geometry=None):
         """The pass-by of ``scenario`` with the built-in effect's wheel geometry and rail profile where
-        none is given (see :meth:`RunModel.passby`)."""
+        none is given (see :meth:`RunModel.passby`).
+
+        Parameters
+        ----------
+        key : tuple
+            Cache key (``("none",)``: the pass-by with the built-in effect).
+        scenario : Scenario, optional
+            Replaces the effect's scenario.
+        profile : RailProfile, optional
+            Replaces the built-in effect's rail-head profile.
+        wheel_geometry : dict, optional
+            Wheel name -> wheel geometry, updating the built-in effect's.
+
+        Returns
+        -------
+        PassBy
+            :func:`urva_exudyn.passby.simulate`'s record.
+        """
         if key not in self._passbys:
             geometry = dict(self.inputs.get("wheel_geometry") or {})
             geometry.update(wheel_geometry or {})
@@ -586,22 +790,29 @@ class OnTop(Effect):
 
     @property
     def refine(self) -> bool:
+        """``top``'s :attr:`Effect.refine`."""
         return self.top.refine
 
     def grid(self, model: RunModel) -> list[dict]:
         return self.top.grid(model)
 
-    def own_uncertainty(self, values):
+    def own_uncertainty(self, values: Mapping[str, float]) -> dict | None:
         return self.top.own_uncertainty(values)
 
-    def derived(self, values, model=None):
+    def derived(self, values: Mapping[str, float], model: RunModel | None = None) -> dict:
         return self.top.derived(values, model)
 
-    def record_key(self, values):
+    def record_key(self, values: Mapping[str, float]) -> tuple:
         return ("on_top", self.under.record_key(dict(self.under_values)), self.top.record_key(values))
 
     def ensure_inner(self, model: RunModel) -> None:
-        """Simulate ``under``'s pass-by in ``model`` (kept when the model goes to a worker process)."""
+        """Simulate ``under``'s pass-by in ``model`` (kept when the model goes to a worker process).
+
+        Parameters
+        ----------
+        model : RunModel
+            The run's model.
+        """
         if self.under.needs_passby:
             self._stacked(model, self.under, dict(self.under_values))
 
