@@ -165,7 +165,14 @@ LAYER_REFINE_EVALUATIONS = 20
 @dataclass(frozen=True)
 class SoilLayer(Effect):
     """``soil_layer``: one layer over the base soil (thickness, shear speed, Q), computed with the layered
-    ground's exact Green's function on the base soil's sleeper mesh; its own start (:meth:`prepared`)."""
+    ground's exact Green's function on the base soil's sleeper mesh; its own start (:meth:`prepared`).
+
+    Attributes
+    ----------
+    start : dict or None
+        The start found by :meth:`prepared` on the fitted runs (``thickness_m`` in m, ``layer_c_s_m_s``
+        in m/s, ``layer_quality_factor`` dimensionless); None: not searched, the grid is :meth:`coarse_grid`.
+    """
 
     name: str = "soil_layer"
     stage: str = "soil"
@@ -178,11 +185,21 @@ class SoilLayer(Effect):
                           "speed and differs in Q only, nor a thin slow layer from a thicker faster one with "
                           "two ground sensors; separated by a dispersion curve (SASW/MASW) or a falling-weight "
                           "transfer at several distances, and a borehole or cone test")
-    #: the start found by :meth:`prepared` on the fitted runs
     start: dict | None = field(default=None, compare=False)
 
     def coarse_grid(self, model):
-        """:data:`LAYER_GRID` (thin slow and thick faster layers trade off: local minima), Q at the base soil's."""
+        """:data:`LAYER_GRID` (thin slow and thick faster layers trade off: local minima), Q at the base soil's.
+
+        Parameters
+        ----------
+        model : RunModel
+            A fitted run's model (its soil's Q, clipped to the parameter's bounds 4-60).
+
+        Returns
+        -------
+        list of dict
+            ``thickness_m`` (m), ``layer_c_s_m_s`` (m/s), ``layer_quality_factor`` (-).
+        """
         q = min(60.0, max(4.0, _quality(model.scenario.soil)))
         return [{"thickness_m": h, "layer_c_s_m_s": c, "layer_quality_factor": q} for h, c in LAYER_GRID]
 
@@ -190,7 +207,20 @@ class SoilLayer(Effect):
         """The start of the fit, searched on the fitted runs: the grid, then a bounded least-squares
         refinement of the three parameters from its best point (:data:`LAYER_REFINE_EVALUATIONS`
         evaluations): the gap's minimum is too narrow for a 16-point grid and the catalogue's
-        common budget alone."""
+        common budget alone.
+
+        Parameters
+        ----------
+        ev : Evaluator
+            The evaluator holding the runs' models and measured records.
+        fit_runs : sequence of int
+            Indices of the runs the effect is fitted on (only their data enter).
+
+        Returns
+        -------
+        SoilLayer
+            A copy with :attr:`start` set, or itself when the first fitted run has no ground sensor.
+        """
         model = ev.models[fit_runs[0]]
         if not model.ground_sensors:
             return self
@@ -202,7 +232,21 @@ class SoilLayer(Effect):
 
     @staticmethod
     def layered(soil, values):
-        """The base soil with the layer on top (:func:`urva_exudyn.soil.layered.one_layer_profile`)."""
+        """The base soil with the layer on top (:func:`urva_exudyn.soil.layered.one_layer_profile`).
+
+        Parameters
+        ----------
+        soil : Soil
+            The base soil (the half-space under the layer).
+        values : dict
+            ``thickness_m`` (m), ``layer_c_s_m_s`` (the layer's shear speed, m/s) and
+            ``layer_quality_factor`` (its Q, dimensionless).
+
+        Returns
+        -------
+        LayeredSoil
+            The layered ground.
+        """
         from ..soil.layered import one_layer_profile
         return one_layer_profile(soil, values["thickness_m"], values["layer_c_s_m_s"],
                                  values["layer_quality_factor"])
@@ -229,9 +273,17 @@ class SoilDamping(Effect):
     ``quality_factor`` is Q0 = Q at f0 = :data:`SOIL_DAMPING_REFERENCE_HZ` and
     ``q_exponent`` n: n = 0 is the paper's constant Q, n = 1 a
     frequency-independent attenuation exp(-alpha r) with alpha = pi f0 / (Q0 Cr)
-    (reported as ``attenuation_per_m``), values between them a Q that grows
+    (reported as ``attenuation_per_m_at_f0``), values between them a Q that grows
     with frequency (:data:`urva_exudyn.soil.params.DAMPING_LAWS`).  A layered
     base soil takes constant Q only: every layer gets Q0, and n is left at 0.
+    The paper's material damping is alpha = pi eta f / c with a constant loss
+    factor eta = 1 / Q (section 3.1).
+
+    Attributes
+    ----------
+    start : dict or None
+        The start found by :meth:`prepared` on the fitted runs (``quality_factor`` and ``q_exponent``,
+        dimensionless); None: not searched, the grid is :meth:`coarse_grid`.
     """
 
     name: str = "soil_damping"
@@ -247,12 +299,22 @@ class SoilDamping(Effect):
                           "distances (the slope of level against distance, band by band, gives alpha(f)) and a "
                           "dispersion curve from a surface-wave test")
 
-    #: the start found by :meth:`prepared` on the fitted runs
     start: dict | None = field(default=None, compare=False)
 
     @staticmethod
     def coarse_grid(model):
-        """Constant Q low and high, and a frequency-independent attenuation (n = 1)."""
+        """Constant Q low and high, and a frequency-independent attenuation (n = 1).
+
+        Parameters
+        ----------
+        model : RunModel
+            A fitted run's model (unused: the points do not depend on the run).
+
+        Returns
+        -------
+        list of dict
+            ``quality_factor`` (Q0, -) and ``q_exponent`` (n, -): (6, 0), (25, 0), (12.5, 1).
+        """
         return [{"quality_factor": 6.0, "q_exponent": 0.0}, {"quality_factor": 25.0, "q_exponent": 0.0},
                 {"quality_factor": 12.5, "q_exponent": 1.0}]
 
@@ -260,7 +322,20 @@ class SoilDamping(Effect):
         """The start of the fit, searched on the fitted runs (:func:`searched_start`,
         :data:`DAMPING_REFINE_EVALUATIONS` evaluations): Q0 and n trade off along a valley that the
         catalogue's common budget does not follow to its end (measured: n 0.87 instead of 1 after 12
-        evaluations, 1.00 after 30)."""
+        evaluations, 1.00 after 30).
+
+        Parameters
+        ----------
+        ev : Evaluator
+            The evaluator holding the runs' models and measured records.
+        fit_runs : sequence of int
+            Indices of the runs the effect is fitted on (only their data enter).
+
+        Returns
+        -------
+        SoilDamping
+            A copy with :attr:`start` set, or itself when the first fitted run has no ground sensor.
+        """
         model = ev.models[fit_runs[0]]
         if not model.ground_sensors:
             return self
@@ -299,7 +374,22 @@ class SoilDamping(Effect):
         return model.from_passby(model.base_passby, self.damped(model.scenario.soil, values))
 
     def derived(self, values, model=None):
-        """Q at 10, 50 and 100 Hz, and for n = 1 the attenuation alpha (1/m) that does not depend on frequency."""
+        """Q at 10, 50 and 100 Hz, and the attenuation alpha at f0 (1/m; for n = 1 it does not depend on frequency).
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            ``quality_factor`` (Q0, -) and ``q_exponent`` (n, -).
+        model : RunModel, optional
+            A run's model: with a homogeneous base soil, its Rayleigh speed Cr (m/s) gives
+            ``attenuation_per_m_at_f0`` = pi f0 / (Q0 Cr).
+
+        Returns
+        -------
+        dict
+            ``quality_factor_10hz``, ``quality_factor_50hz``, ``quality_factor_100hz`` (-), and with a model
+            on a homogeneous soil ``attenuation_per_m_at_f0`` (1/m).
+        """
         q0, n, f0 = values["quality_factor"], values.get("q_exponent", 0.0), SOIL_DAMPING_REFERENCE_HZ
         out = {f"quality_factor_{f:g}hz": float(q0 * (f / f0) ** n) for f in (10.0, 50.0, 100.0)}
         if model is not None and not hasattr(model.scenario.soil, "with_loss_factor"):

@@ -98,6 +98,12 @@ class VoidedSleeper(Effect):
     the ground sensor nearest the track in the fitted runs, the ground waves'
     delay taken off; the step's sleeper when it points nowhere): every length
     1-4 softened and two sleepers hanging, plus two softened at the step.
+
+    Attributes
+    ----------
+    located_offset : int or None
+        The located void's centre, in sleepers from the sleeper at or just before the step, set by
+        :meth:`prepared` (None: not located; the grid is centred on the step's sleeper).
     """
 
     name: str = "voided_sleeper"
@@ -117,12 +123,25 @@ class VoidedSleeper(Effect):
                           "by a sleeper accelerometer (a hanging sleeper moves several times as much as its "
                           "neighbours, and its motion is clipped when the gap closes), or by a receptance "
                           "measured over and away from it")
-    #: the located void's centre, in sleepers from the sleeper at or just before the step, set by prepared()
     located_offset: int | None = field(default=None, compare=False)
 
     def prepared(self, ev, fit_runs):
         """Where the residual points: the leading wheel's position at the nearest ground sensor's largest
-        residual (the ground waves' delay taken off), as a sleeper offset from the step's."""
+        residual (the ground waves' delay taken off), as a sleeper offset from the step's.
+
+        Parameters
+        ----------
+        ev : Evaluator
+            The evaluator holding the runs' models and measured records.
+        fit_runs : sequence of int
+            Indices of the runs the effect is fitted on (only their data enter).
+
+        Returns
+        -------
+        VoidedSleeper
+            A copy with :attr:`located_offset` set, or itself when no residual peak reaches
+            :data:`VOID_MIN_PEAK` noise levels.
+        """
         best, offset = 0.0, None
         for i in fit_runs:
             model = ev.models[i]
@@ -143,7 +162,18 @@ class VoidedSleeper(Effect):
     def grid(self, model):
         """Voids of 1-4 sleepers softened (ratio 0.1) and 2 hanging (gap 1 mm) centred where the residual
         points (the step's sleeper when it points nowhere), and 2 softened at the step's if that differs:
-        at most 6 pass-bys per fitted run (a pass-by of a whole record costs seconds)."""
+        at most 6 pass-bys per fitted run (a pass-by of a whole record costs seconds).
+
+        Parameters
+        ----------
+        model : RunModel
+            The model of a fitted run (unused: the offsets count in sleepers from the step's).
+
+        Returns
+        -------
+        list of dict
+            ``sleeper_offset`` and ``count`` (sleepers), ``stiffness_ratio`` (-), ``ballast_gap_m`` (m).
+        """
         lo, hi = VOID_OFFSET_RANGE
 
         def first(centre, n):
@@ -170,7 +200,20 @@ class VoidedSleeper(Effect):
 
     def derived(self, values, model=None):
         """The void's first and last sleeper positions (m along the track) and whether it hangs (1: a gap of
-        at least :data:`HANGING_MIN_GAP_M`) or not (0)."""
+        at least :data:`HANGING_MIN_GAP_M`) or not (0).
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            Parameter values (SI units).
+        model : RunModel, optional
+            A run's model (its track's sleeper spacing and step position); without it only ``hanging``.
+
+        Returns
+        -------
+        dict
+            ``hanging`` (0 or 1), and with a model ``sleeper_x_m`` and ``last_sleeper_x_m`` (m).
+        """
         out = {"hanging": 1.0 if values.get("ballast_gap_m", 0.0) >= HANGING_MIN_GAP_M else 0.0}
         if model is None:
             return out
