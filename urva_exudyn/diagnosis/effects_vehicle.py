@@ -63,6 +63,14 @@ class WheelFlat(Effect):
     position from the step, one value for every run or a mapping run name ->
     value (a virtual campaign's truth); a run with neither strikes first at
     the step.
+
+    Attributes
+    ----------
+    phases_x_m : dict of str to float or None
+        Run name -> the first located residual peak, m along the track, set by :meth:`prepared`.
+    impact_x_m : float or dict of str to float or None
+        Given phases (not fitted): the first impact's position from the step, m; one value for every
+        run, or run name -> value.  When given, ``impact_offset_m`` is not applied.
     """
 
     name: str = "wheel_flat"
@@ -76,13 +84,24 @@ class WheelFlat(Effect):
                           "from rail_roughness's band levels; separated by records longer than 2 pi R "
                           "(impacts that recur every wheel revolution, wherever the wheel is) and by an "
                           "axle-box accelerometer (the impact in the wheel, not in the ground)")
-    #: the first impact per run, m along the track, located by prepared() (run name -> x)
     phases_x_m: object = field(default=None, compare=False, repr=False)
-    #: given phases: the first impact's position from the step, m (one value, or run name -> value)
     impact_x_m: object = field(default=None, compare=False)
 
     def prepared(self, ev, fit_runs):
-        """Locate each run's impacts in its residual (all runs: the phase is each run's own nuisance)."""
+        """Locate each run's impacts in its residual (all runs: the phase is each run's own nuisance).
+
+        Parameters
+        ----------
+        ev : Evaluator
+            The evaluator holding the runs' models and measured records.
+        fit_runs : sequence of int
+            Indices of the runs the effect is fitted on (unused: every run of ``ev`` is located, the held-out ones included).
+
+        Returns
+        -------
+        WheelFlat
+            A copy with :attr:`phases_x_m` set for every run with vehicle or ground channels.
+        """
         phases = {}
         for i, model in enumerate(ev.models):
             res = run_residual(ev, i)
@@ -147,7 +166,21 @@ class WheelFlat(Effect):
         return model.from_passby(model.passby(self.record_key(values), **self.passby_inputs(model, values)))
 
     def derived(self, values, model=None):
-        """The flat's chord length (m) and, for the run of ``model``, where its centre first meets the rail."""
+        """The flat's chord length and the wheel's circumference (m), and each run's first impact.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            ``depth_m`` (m) and ``impact_offset_m`` (m).
+        model : RunModel, optional
+            A run's model (its wheel radius R); without it nothing is derived.
+
+        Returns
+        -------
+        dict
+            ``length_m`` = 2 sqrt(2 R d - d^2) and ``period_m`` = 2 pi R (m), and with located phases
+            ``first_impact_x_m[run]``: where the flat's centre first meets the rail, m from the step.
+        """
         if model is None:
             return {}
         radius = _flat_radius_m(model)
@@ -164,7 +197,22 @@ class WheelFlat(Effect):
 @dataclass(frozen=True)
 class RailRoughness(Effect):
     """``rail_roughness``: random rail-head roughness, PSD S0 n^-slope; its realisation estimated from the
-    fitted runs' vehicle sensors (:mod:`~urva_exudyn.diagnosis.roughness`), predicted for the held-out runs."""
+    fitted runs' vehicle sensors (:mod:`~urva_exudyn.diagnosis.roughness`), predicted for the held-out runs.
+
+    Without an estimate (no vehicle sensor in the fitted runs) a realisation drawn with ``seed`` over
+    :data:`ROUGHNESS_PERIOD_M` centred on the step is used; with one, the likelihood sets S0 and the
+    slope, and the fit does not refine them (:attr:`refine`).
+
+    Attributes
+    ----------
+    seed : int
+        Seed of the realisation used when there is no estimate (and for virtual measurements).
+    estimate : RoughnessEstimate or None
+        The realisation estimated from the fitted runs (:func:`estimate_roughness`), set by :meth:`prepared`.
+    likelihood : dict or None
+        Its maximum-likelihood ``psd_level_m3`` (m^3), ``slope`` (-) and ``noise_scale`` (-), with the
+        standard deviations ``psd_level_m3_std`` and ``slope_std``, set by :meth:`prepared`.
+    """
 
     name: str = "rail_roughness"
     stage: str = "source"
@@ -178,10 +226,8 @@ class RailRoughness(Effect):
                           "levels), nor, in one short run, from a local rail defect; separated by an "
                           "axle-box accelerometer (the waveform, deconvolved into the rail's profile) and by a "
                           "direct roughness measurement of the rail head (EN 15610 trolley)")
-    seed: int = ROUGHNESS_SEED     # realisation when there is no estimate (and for virtual measurements)
-    #: the realisation estimated from the fitted runs (:mod:`~urva_exudyn.diagnosis.roughness`), set by prepared()
+    seed: int = ROUGHNESS_SEED
     estimate: object = field(default=None, compare=False, repr=False)
-    #: its maximum-likelihood PSD level, slope and noise scale, with standard deviations
     likelihood: object = field(default=None, compare=False, repr=False)
 
     def prepared(self, ev, fit_runs):
@@ -335,6 +381,12 @@ class OtherWheels(Effect):
     vehicle, and the effect is a further unit: its own located spacings, and
     the tram's length plus one bogie pitch (a second unit of the same tram),
     start the fit.
+
+    Attributes
+    ----------
+    located : tuple of (float, float)
+        Starting points located in the fitted runs' residuals, ``(spacing_m, load_ratio)`` pairs
+        (m, -), set by :meth:`prepared`.
     """
 
     name: str = "other_wheels"
@@ -349,11 +401,23 @@ class OtherWheels(Effect):
                           "a spacing from a delay; separated by runs at two speeds (a wheel group's delay "
                           "scales as 1/speed, an echo's does not) and by the vehicle's known bogie layout or "
                           "a wheel detector on the rail")
-    #: starting points located in the fitted runs' residuals: (spacing_m, load_ratio) pairs, set by prepared()
     located: tuple = field(default=(), compare=False)
 
     def prepared(self, ev, fit_runs):
-        """Locate further wheel groups in the fitted runs' ground residuals (class docstring)."""
+        """Locate further wheel groups in the fitted runs' ground residuals (class docstring).
+
+        Parameters
+        ----------
+        ev : Evaluator
+            The evaluator holding the runs' models and measured records.
+        fit_runs : sequence of int
+            Indices of the runs the effect is fitted on (only their data enter).
+
+        Returns
+        -------
+        OtherWheels
+            A copy with :attr:`located` set, or itself when no fitted run has a ground sensor.
+        """
         spacings = OTHER_WHEELS_SEARCH_M
         env_sum, sig_sum, used = np.zeros(spacings.size), np.zeros(spacings.size), 0
         for i in fit_runs:
@@ -412,7 +476,21 @@ class OtherWheels(Effect):
         return dataclasses.replace(base, signals=signals)
 
     def derived(self, values, model=None):
-        """The further groups' positions behind the modelled vehicle (m) and their delays at this run's speed (s)."""
+        """The further groups' positions behind the modelled vehicle and, for a run, the delay between groups.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            ``spacing_m`` (m), ``load_ratio`` (-), ``count`` (groups).
+        model : RunModel, optional
+            A run's model (its speed, m/s).
+
+        Returns
+        -------
+        dict
+            ``group_j_behind_m`` = j ``spacing_m`` (m) for j = 1 ... ``count``, and with a model ``delay_s``
+            = ``spacing_m`` / speed (s; group j arrives j times that later).
+        """
         out = {f"group_{j}_behind_m": j * values["spacing_m"] for j in range(1, int(values["count"]) + 1)}
         if model is not None:
             out["delay_s"] = values["spacing_m"] / max(model.speed_m_s, 1e-9)
