@@ -7,7 +7,15 @@ __all__ = ["register"]
 
 
 def register(commands, common) -> None:
-    """Add the ``diagnose`` and ``blind-trial`` sub-commands to argparse ``commands``."""
+    """Add the ``diagnose`` and ``blind-trial`` sub-commands to argparse ``commands``.
+
+    Parameters
+    ----------
+    commands : argparse._SubParsersAction
+        The sub-parsers of the ``urva`` parser.
+    common : argparse.ArgumentParser
+        The parent parser of the options every command takes (``--quiet``).
+    """
     p = commands.add_parser(
         "diagnose", parents=[common], help="where the model misses a measurement, and which effect explains it",
         description="Align every run of a measurement with the model, map the gap by sensor, one-third-octave "

@@ -336,7 +336,18 @@ class Evaluator:
         return self._aligned[key]
 
     def simulated_span_s(self, i: int) -> tuple[float, float]:
-        """First and last simulated time of run ``i`` (s, simulation's clock)."""
+        """First and last simulated time of run ``i`` (s, simulation's clock).
+
+        Parameters
+        ----------
+        i : int
+            Index of the run.
+
+        Returns
+        -------
+        (float, float)
+            The first and last time of the run's base pass-by, s.
+        """
         return self._simulated_s(i)
 
     def gap_of(self, effect: Effect, values: Mapping[str, float], i: int) -> RunGap:
