@@ -438,7 +438,21 @@ def noise_gap_db(gaps: Sequence[RunGap]) -> float:
 
 @dataclass(frozen=True)
 class Cell:
-    """One cell of the map that holds much of the gap."""
+    """One cell of the map that holds much of the gap.
+
+    Attributes
+    ----------
+    sensor : str
+        The sensor's name.
+    band_hz : float
+        Nominal centre frequency of the one-third-octave band, Hz.
+    window : str
+        The time window's name.
+    gap_db : float
+        The cell's gap (energy-weighted mean over runs), dB.
+    share : float
+        Its share of the residual energy, 0 to 1.
+    """
 
     sensor: str
     band_hz: float
@@ -463,6 +477,34 @@ class GapMap:
     (vehicle sensors), track_to_soil (the ground sensor nearest the track),
     propagation (the change of the signed gap from the nearest to the farthest
     ground sensor), each in dB, and ``verdict`` in words.
+
+    Attributes
+    ----------
+    sensors : tuple of str
+        The sensors, in the order of the map's first axis.
+    windows : tuple of str
+        The time windows in time order (:func:`window_order`), the second axis.
+    band_hz : numpy.ndarray
+        Nominal centre frequencies of the one-third-octave bands, Hz, the third axis.
+    gap_db : numpy.ndarray
+        Energy-weighted mean gap of each cell over runs, dB, shape (sensors, windows, bands); NaN where
+        no run has the window.
+    share : numpy.ndarray
+        Each cell's share of the residual energy (sums to 1), same shape.
+    gap : float
+        The scalar gap of all cells (:func:`scalar_gap`), dB.
+    by_sensor : mapping of str to mapping
+        Sensor -> ``gap_db`` (its scalar gap) and ``signed_gap_db`` (its signed mean gap), dB.
+    top_cells : tuple of Cell
+        The cells with the largest shares of the residual, largest first.
+    path : mapping of str to object
+        The gap along the path (:func:`along_path`): stage gaps in dB and ``verdict`` in words.
+    noise_gap_db : float
+        The gap that pre-event noise would leave with a perfect model (:func:`noise_gap_db`), dB.
+    silent_share : float
+        Share of the measured energy where the model predicts none (:func:`silent_share`), 0 to 1.
+    balanced_gap : float
+        The sensor-balanced gap (:func:`balanced_gap`), dB.
     """
 
     sensors: tuple[str, ...]
