@@ -69,6 +69,28 @@ class Aligned:
     ``shift_at_bound`` is True when the correlation peak lies at the edge of
     the allowed shift window (the true shift may lie outside: widen
     ``max_shift_s``).
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        The common time grid of the overlap, s, on the simulation's clock.
+    sim, meas : mapping of str to numpy.ndarray
+        Channel name -> simulated / measured samples on ``time_s``, band-limited, in the channel's
+        compared quantity (m, m/s or m/s^2).
+    quantities : mapping of str to str or None
+        Channel name -> ``displacement``, ``velocity`` or ``acceleration`` (None: not known).
+    shift_s : float
+        Measurement time minus simulation time of the same event, s.
+    correlation : float
+        Mean over channels of the normalised correlation on the overlap, -1 to 1.
+    correlation_by_channel : mapping of str to float
+        Channel name -> its normalised correlation, -1 to 1.
+    rate_hz : float
+        The common sampling rate, Hz.
+    band_hz : (float, float)
+        The comparison band (low, high), Hz.
+    shift_at_bound : bool
+        Whether the correlation peak lies at the edge of the allowed shift window.
     """
 
     time_s: np.ndarray
@@ -88,7 +110,25 @@ class Aligned:
 
 
 def rate_ratio(rate_in_hz: float, rate_out_hz: float) -> Fraction:
-    """``rate_out / rate_in`` as a fraction (up / down) exact to :data:`RATE_TOLERANCE`."""
+    """``rate_out / rate_in`` as a fraction (up / down) exact to :data:`RATE_TOLERANCE`.
+
+    Parameters
+    ----------
+    rate_in_hz : float
+        Input sampling rate, Hz.
+    rate_out_hz : float
+        Output sampling rate, Hz.
+
+    Returns
+    -------
+    fractions.Fraction
+        The ratio, denominator <= 100000.
+
+    Raises
+    ------
+    InputError
+        (field ``rate_hz``) when no such fraction matches the ratio to :data:`RATE_TOLERANCE` relative.
+    """
     ratio = Fraction(rate_out_hz / rate_in_hz).limit_denominator(100_000)
     if abs(float(ratio) * rate_in_hz / rate_out_hz - 1.0) > RATE_TOLERANCE:
         raise InputError(f"cannot resample from {rate_in_hz:.9g} Hz to {rate_out_hz:.9g} Hz: the ratio is not "
@@ -128,6 +168,27 @@ def resample(x: np.ndarray, rate_in_hz: float, rate_out_hz: float, *, axis: int 
     at half the Nyquist frequency, too much for a 500 Hz band at 2 kHz).
     Ends: within the filter's half length (about 3 / (0.2 Nyquist) seconds)
     of the record's ends the result carries end effects.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The samples (any unit), evenly spaced along ``axis``.
+    rate_in_hz : float
+        Their sampling rate, Hz.
+    rate_out_hz : float
+        The wanted sampling rate, Hz.
+    axis : int
+        The time axis of ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The resampled record, in ``x``'s unit (a copy when the rates are equal).
+
+    Raises
+    ------
+    InputError
+        When the rate ratio is no fraction with denominator <= 100000 (:func:`rate_ratio`).
     """
     x = np.asarray(x, dtype=float)
     ratio = rate_ratio(rate_in_hz, rate_out_hz)
@@ -144,7 +205,22 @@ def resample(x: np.ndarray, rate_in_hz: float, rate_out_hz: float, *, axis: int 
 def band_gain(frequency_hz: np.ndarray, band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
               taper_octaves: float = DEFAULT_TAPER_OCTAVES) -> np.ndarray:
     """Zero-phase gain: 1 on ``[f_lo, f_hi]``, raised-cosine (in log frequency) to 0 over
-    ``taper_octaves`` below ``f_lo`` and above ``f_hi``, 0 elsewhere (0 Hz included)."""
+    ``taper_octaves`` below ``f_lo`` and above ``f_hi``, 0 elsewhere (0 Hz included).
+
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies, Hz.
+    band_hz : (float, float)
+        The band (f_lo, f_hi), Hz.
+    taper_octaves : float
+        Width of each taper, octaves.
+
+    Returns
+    -------
+    numpy.ndarray
+        The gain at each frequency, 0 to 1.
+    """
     f_lo, f_hi = band_hz
     f = np.asarray(frequency_hz, dtype=float)
     r = 2.0 ** taper_octaves
@@ -158,7 +234,28 @@ def band_gain(frequency_hz: np.ndarray, band_hz: tuple[float, float] = DEFAULT_B
 
 def check_band(band_hz: tuple[float, float], rate_hz: float, taper_octaves: float = DEFAULT_TAPER_OCTAVES
                ) -> tuple[float, float]:
-    """The band as floats; an error when it is empty or its upper taper passes the Nyquist frequency."""
+    """The band as floats; an error when it is empty or its upper taper passes the Nyquist frequency.
+
+    Parameters
+    ----------
+    band_hz : (float, float)
+        The band (low, high), Hz.
+    rate_hz : float
+        The sampling rate, Hz (its half, the Nyquist frequency, bounds the upper taper).
+    taper_octaves : float
+        Width of each taper, octaves (>= 0).
+
+    Returns
+    -------
+    (float, float)
+        The band (low, high), Hz.
+
+    Raises
+    ------
+    InputError
+        When the band is not two frequencies with 0 < low < high, the taper is negative, or
+        ``high 2^taper_octaves`` exceeds ``rate_hz / 2``.
+    """
     try:
         f_lo, f_hi = (float(v) for v in band_hz)
     except (TypeError, ValueError):
@@ -181,7 +278,24 @@ def _padded_length(n: int) -> int:
 
 def spectral_filter(x: np.ndarray, rate_hz: float, response, *, axis: int = -1) -> np.ndarray:
     """Apply a frequency response ``response(f_hz) -> complex`` along ``axis`` by FFT of the
-    zero-padded record (zero phase when the response is real)."""
+    zero-padded record (zero phase when the response is real).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The samples, evenly spaced along ``axis``.
+    rate_hz : float
+        Their sampling rate, Hz.
+    response : callable
+        ``response(frequency_hz) -> numpy.ndarray`` of complex gains at the FFT's frequencies (Hz).
+    axis : int
+        The time axis of ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The filtered record, same shape as ``x`` (unit: ``x``'s times the response's).
+    """
     x = np.asarray(x, dtype=float)
     n = x.shape[axis]
     n_fft = _padded_length(n)
@@ -195,7 +309,31 @@ def spectral_filter(x: np.ndarray, rate_hz: float, response, *, axis: int = -1) 
 
 def band_limit(x: np.ndarray, rate_hz: float, band_hz: tuple[float, float] = DEFAULT_BAND_HZ, *,
                taper_octaves: float = DEFAULT_TAPER_OCTAVES, axis: int = -1) -> np.ndarray:
-    """Zero-phase band limit in the frequency domain (gain :func:`band_gain`)."""
+    """Zero-phase band limit in the frequency domain (gain :func:`band_gain`).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The samples (any unit), evenly spaced along ``axis``.
+    rate_hz : float
+        Their sampling rate, Hz.
+    band_hz : (float, float)
+        The band (low, high), Hz.
+    taper_octaves : float
+        Width of each taper, octaves.
+    axis : int
+        The time axis of ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The band-limited record, same shape and unit as ``x``.
+
+    Raises
+    ------
+    InputError
+        For a bad band (:func:`check_band`).
+    """
     band = check_band(band_hz, rate_hz, taper_octaves)
     return spectral_filter(x, rate_hz, lambda f: band_gain(f, band, taper_octaves), axis=axis)
 
@@ -204,7 +342,29 @@ def conversion_response(frequency_hz: np.ndarray, from_quantity: str, to_quantit
                         band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
                         taper_octaves: float = DEFAULT_TAPER_OCTAVES) -> np.ndarray:
     """Band gain times ``(j 2 pi f)^k``, k = order(to) - order(from): k < 0 integrates, k > 0
-    differentiates.  Zero where the band gain is zero (0 Hz included): drift-safe."""
+    differentiates.  Zero where the band gain is zero (0 Hz included): drift-safe.
+
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies, Hz.
+    from_quantity, to_quantity : str
+        ``displacement``, ``velocity`` or ``acceleration``.
+    band_hz : (float, float)
+        The band (low, high), Hz.
+    taper_octaves : float
+        Width of each taper, octaves.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex response at each frequency, in (s^-1)^k (e.g. s for acceleration -> velocity).
+
+    Raises
+    ------
+    InputError
+        For an unknown quantity.
+    """
     for q in (from_quantity, to_quantity):
         if q not in DERIVATIVE_ORDER:
             raise InputError(f"unknown quantity (allowed: {', '.join(QUANTITIES)})", field="quantity", value=q)
@@ -220,7 +380,33 @@ def convert_quantity(x: np.ndarray, rate_hz: float, from_quantity: str, to_quant
                      band_hz: tuple[float, float] = DEFAULT_BAND_HZ, *,
                      taper_octaves: float = DEFAULT_TAPER_OCTAVES, axis: int = -1) -> np.ndarray:
     """Band-limit ``x`` and convert it between acceleration, velocity and displacement
-    (frequency-domain integration/differentiation, :func:`conversion_response`)."""
+    (frequency-domain integration/differentiation, :func:`conversion_response`).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The samples in ``from_quantity`` (m, m/s or m/s^2), evenly spaced along ``axis``.
+    rate_hz : float
+        Their sampling rate, Hz.
+    from_quantity, to_quantity : str
+        ``displacement``, ``velocity`` or ``acceleration``.
+    band_hz : (float, float)
+        The band (low, high), Hz.
+    taper_octaves : float
+        Width of each taper, octaves.
+    axis : int
+        The time axis of ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The band-limited record in ``to_quantity`` (m, m/s or m/s^2), same shape as ``x``.
+
+    Raises
+    ------
+    InputError
+        For a bad band (:func:`check_band`) or an unknown quantity.
+    """
     band = check_band(band_hz, rate_hz, taper_octaves)
     return spectral_filter(x, rate_hz,
                            lambda f: conversion_response(f, from_quantity, to_quantity, band, taper_octaves),
@@ -228,7 +414,22 @@ def convert_quantity(x: np.ndarray, rate_hz: float, from_quantity: str, to_quant
 
 
 def fractional_shift(x: np.ndarray, samples: float, *, axis: int = -1) -> np.ndarray:
-    """``y[i] = x(i + samples)`` for band-limited ``x`` (exact phase shift of the zero-padded record)."""
+    """``y[i] = x(i + samples)`` for band-limited ``x`` (exact phase shift of the zero-padded record).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The samples (any unit), evenly spaced along ``axis``.
+    samples : float
+        The shift, in samples (may be fractional; positive: later samples move earlier).
+    axis : int
+        The time axis of ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The shifted record, same shape and unit as ``x``.
+    """
     return spectral_filter(x, 1.0, lambda f: np.exp(2j * np.pi * f * samples), axis=axis)
 
 
@@ -238,7 +439,19 @@ def fractional_shift(x: np.ndarray, samples: float, *, axis: int = -1) -> np.nda
 
 def noise_std(x: np.ndarray) -> float:
     """Robust white-noise level of a record: 1.4826 median |diff x| / sqrt 2 (an impact or a
-    short event barely moves the median)."""
+    short event barely moves the median).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        A 1D record (any unit).
+
+    Returns
+    -------
+    float
+        The noise's standard deviation, in ``x``'s unit (the plain standard deviation of the differences
+        when their median is zero, 1.0 when that is zero too).
+    """
     d = np.diff(np.asarray(x, dtype=float))
     return float(1.4826 * np.median(np.abs(d)) / math.sqrt(2.0)) or float(np.std(d)) or 1.0
 
@@ -283,6 +496,43 @@ def align(sim_time_s: np.ndarray, sim_signals: Mapping[str, np.ndarray],
     measurement start minus simulation start) and ``max_shift_s`` (default:
     any shift that keeps half the shorter record overlapping) bound the
     search.  See the module docstring for the method.
+
+    Parameters
+    ----------
+    sim_time_s : numpy.ndarray
+        The simulation's uniform time axis, s.
+    sim_signals : mapping of str to numpy.ndarray
+        Channel name -> simulated samples (m, m/s or m/s^2).
+    meas_time_s : numpy.ndarray
+        The measurement's uniform time axis, s (any origin).
+    meas_signals : mapping of str to numpy.ndarray
+        Channel name -> measured samples (m, m/s or m/s^2).
+    sim_quantities, meas_quantities : mapping of str to str, optional
+        Channel name -> ``displacement``, ``velocity`` or ``acceleration`` on each side.
+    compare_as : str
+        ``simulation`` or ``measurement``: whose quantity a channel is compared in.
+    rate_hz : float, optional
+        The common rate, Hz (default: the measurement's).
+    band_hz : (float, float)
+        The comparison band (low, high), Hz.
+    taper_octaves : float
+        Width of each band taper, octaves.
+    max_shift_s : float, optional
+        Largest distance of the shift from ``expected_shift_s``, s (>= 0).
+    expected_shift_s : float, optional
+        Centre of the shift search, s.
+
+    Returns
+    -------
+    Aligned
+        Both records on the overlap, with the shift and the correlations.
+
+    Raises
+    ------
+    InputError
+        For no measured channel, a measured channel without a simulated twin, a bad ``compare_as``,
+        time axis, band or ``max_shift_s``, a channel of the wrong length, with NaN or inf, or zero in
+        the band, and for a shift window that leaves no half overlap.
     """
     names = list(meas_signals)
     if not names:
@@ -377,7 +627,32 @@ def align_run(run: Run, sim_time_s: np.ndarray, sim_signals: Mapping[str, np.nda
               sim_quantities: Mapping[str, str] | None = None, **options) -> Aligned:
     """:func:`align` for a measured :class:`~urva_exudyn.measurement.Run`: the measured quantities
     come from its sensors; ``sim_quantities`` defaults to the same (the model output the
-    sensor's quantity)."""
+    sensor's quantity).
+
+    Parameters
+    ----------
+    run : Run
+        The measured run (time axis in s, signals, sensors with their quantities).
+    sim_time_s : numpy.ndarray
+        The simulation's uniform time axis, s.
+    sim_signals : mapping of str to numpy.ndarray
+        Channel name -> simulated samples (m, m/s or m/s^2).
+    sim_quantities : mapping of str to str, optional
+        Channel name -> the simulated quantity (default: the sensors').
+    **options
+        Further keyword arguments of :func:`align` (``compare_as``, ``rate_hz``, ``band_hz``,
+        ``taper_octaves``, ``max_shift_s``, ``expected_shift_s``).
+
+    Returns
+    -------
+    Aligned
+        Both records on the overlap, with the shift and the correlations.
+
+    Raises
+    ------
+    InputError
+        As :func:`align`.
+    """
     meas_q = {s.name: s.quantity for s in run.sensors}
     return align(sim_time_s, sim_signals, run.time_s, run.signals, sim_quantities=sim_quantities or meas_q,
                  meas_quantities=meas_q, **options)
