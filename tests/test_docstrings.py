@@ -126,8 +126,7 @@ def public_objects(module_name: str):
 
 
 #: modules whose docstrings are being completed; this set only shrinks, and must end empty
-PENDING = {"urva_exudyn",
-           *(m for m in module_names() if m.startswith("urva_exudyn.diagnosis"))}
+PENDING: set[str] = set()
 
 
 @pytest.mark.parametrize("module_name", module_names())
