@@ -125,14 +125,8 @@ def public_objects(module_name: str):
                     yield f"{module_name}.{name}.{attr}", getattr(obj, attr)
 
 
-#: modules whose docstrings are being completed; this set only shrinks, and must end empty
-PENDING: set[str] = set()
-
-
 @pytest.mark.parametrize("module_name", module_names())
 def test_public_names_document_their_parameters(module_name):
-    if module_name in PENDING:
-        pytest.xfail("docstrings being completed")
     problems = []
     for name, obj in public_objects(module_name):
         problems += problems_of(name, obj)
