@@ -164,3 +164,23 @@ def test_other_wheels_superposition_equals_propagating_the_superposed_sleeper_fo
     superposed = g + ratio * _delayed(g, shift * dt, dt)
     for k in range(2):
         assert np.linalg.norm(superposed[k] - direct[k]) < 0.03 * np.linalg.norm(direct[k])
+
+
+def test_a_trial_point_whose_passby_does_not_converge_is_left_out_not_fatal():
+    from urva_exudyn.diagnosis import fit
+    from urva_exudyn.errors import SolverError
+    from urva_exudyn.processes import TaskFailed
+
+    class Failing:
+        def __init__(self, error):
+            self.error = error
+
+        def gaps(self, effect, values, runs):
+            raise self.error
+
+    solver = SolverError("the generalized-alpha solver did not converge", time_reached_s=0.006)
+    assert fit._gaps_or_none(Failing(solver), None, {}, [0]) is None
+    # from a worker process the error comes back as text
+    assert fit._gaps_or_none(Failing(TaskFailed(f"SolverError: {solver}")), None, {}, [0]) is None
+    with pytest.raises(TaskFailed):          # any other failure still stops the diagnosis
+        fit._gaps_or_none(Failing(TaskFailed("ValueError: broken")), None, {}, [0])

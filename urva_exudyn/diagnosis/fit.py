@@ -69,6 +69,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..errors import SolverError
+from ..processes import TaskFailed
 from .effects import CATALOGUE
 from .evaluator import Evaluator
 from .model import DIFF_STEP, NONE, Effect, OnTop
@@ -205,6 +207,23 @@ class _Budget(Exception):
     pass
 
 
+def _did_not_converge(error: Exception) -> bool:
+    """Whether a model evaluation failed because its pass-by did not converge (in this process,
+    or in a worker, where the error comes back as text): such parameters lie outside the model."""
+    return isinstance(error, SolverError) or (isinstance(error, TaskFailed)
+                                              and str(error).startswith(SolverError.__name__))
+
+
+def _gaps_or_none(ev: Evaluator, effect: Effect, values: Mapping[str, float], runs: Sequence[int]):
+    """``ev.gaps(...)``, or None when a pass-by of these parameters does not converge."""
+    try:
+        return ev.gaps(effect, values, runs)
+    except (SolverError, TaskFailed) as error:
+        if _did_not_converge(error):
+            return None
+        raise
+
+
 def _base_gaps(ev: Evaluator, fit_runs, heldout_runs, under=None) -> dict:
     effect, values = under if under is not None else (NONE, {})
     held = ev.gaps(effect, values, heldout_runs)
@@ -238,14 +257,19 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
     start = ev.evaluations
     best_values, best_gap = effect.defaults(), math.inf
     if effect.parameters:
+        unconverged = 0
         for point in effect.grid(ev.models[fit_runs[0]]):
-            g = scalar_gap(ev.gaps(effect, point, fit_runs))
+            gaps = _gaps_or_none(ev, effect, point, fit_runs)
+            if gaps is None:          # a point outside the model (its pass-by does not converge): skipped
+                unconverged += 1
+                continue
+            g = scalar_gap(gaps)
             if g < best_gap:
                 best_values, best_gap = dict(point), g
         free = [p for p in effect.parameters if not p.integer] if effect.refine else []
         if free:
             budget = 4 * (len(free) + 1) if max_evaluations is None else int(max_evaluations)
-            state = {"values": best_values, "gap": best_gap, "left": budget}
+            state = {"values": best_values, "gap": best_gap, "left": budget, "unconverged": 0}
             fixed = dict(best_values)
 
             def fun(u):
@@ -254,7 +278,10 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
                 state["left"] -= 1
                 v = dict(fixed)
                 v.update({p.name: p.from_unit(x) for p, x in zip(free, u)})
-                gaps = ev.gaps(effect, v, fit_runs)
+                gaps = _gaps_or_none(ev, effect, v, fit_runs)
+                if gaps is None:      # the refinement left the model: keep the best point so far
+                    state["unconverged"] += 1
+                    raise _Budget
                 g = scalar_gap(gaps)
                 if g < state["gap"]:
                     state["values"], state["gap"] = v, g
@@ -267,7 +294,12 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
             except _Budget:
                 pass
             best_values, best_gap = state["values"], state["gap"]
+            unconverged += state["unconverged"]
+        if not math.isfinite(best_gap):
+            best_values = effect.defaults()
+            best_gap = scalar_gap(ev.gaps(effect, best_values, fit_runs))
     else:
+        unconverged = 0
         best_gap = scalar_gap(ev.gaps(effect, {}, fit_runs))
     held_gaps = ev.gaps(effect, best_values, heldout_runs)
     by_sensor = sensor_gaps(held_gaps)
@@ -276,11 +308,13 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
                     gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=scalar_gap(held_gaps),
                     evaluations=ev.evaluations - start, heldout_balanced_before=base["balanced"],
                     heldout_balanced_after=balanced_gap(held_gaps), heldout_by_sensor_before=dict(base["by_sensor"]),
-                    heldout_by_sensor_after=by_sensor)
+                    heldout_by_sensor_after=by_sensor,
+                    note=(f"{unconverged} trial point(s) left out: their pass-by did not converge"
+                          if unconverged else ""))
     worse = vetoed(fit)
     if worse:
-        fit = EffectFit(**{**fit.__dict__, "vetoed": True,
-                           "note": f"vetoed: it acts on the source but makes {worse} worse, which matches without it"})
+        veto = f"vetoed: it acts on the source but makes {worse} worse, which matches without it"
+        fit = EffectFit(**{**fit.__dict__, "vetoed": True, "note": "; ".join(filter(None, (veto, fit.note)))})
     return fit
 
 
