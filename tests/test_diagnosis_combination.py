@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from urva_exudyn.diagnosis.blind import DRAW, TRIAL_OVERRIDES, virtual_campaign
-from urva_exudyn.diagnosis.effects import EFFECTS
+from urva_exudyn.diagnosis.effects import EFFECTS, virtual_effect
 from urva_exudyn.diagnosis.model import OnTop
 from urva_exudyn.diagnosis.report import diagnose
 from urva_exudyn.scenario import load_scenario
@@ -19,7 +19,8 @@ def test_a_wheel_flat_and_a_soil_damping_change_are_reported_as_that_pair(tmp_pa
     rng = np.random.default_rng(21)
     flat = DRAW["wheel_flat"](rng)
     q = {"quality_factor": 5.0}
-    both = OnTop.of(EFFECTS["wheel_flat"], flat, EFFECTS["soil_damping"])
+    flat_effect, flat_values = virtual_effect("wheel_flat", flat)   # the truth's first impact -> the flat's phase
+    both = OnTop.of(flat_effect, flat_values, EFFECTS["soil_damping"])
     virtual_campaign(scenario, "soil_damping", q, tmp_path / "m", rng=rng, effect=both)
     d = diagnose(tmp_path / "m", scenario, out=tmp_path / "d", plots=False,
                  effects=["wheel_flat", "soil_damping"])
