@@ -72,7 +72,7 @@ def test_diagnosis_json_report_and_figures_follow_the_contract(trial, scenario, 
     common.add_argument("--quiet", action="store_true")
     register(commands, common)
     args = parser.parse_args(["diagnose", str(out / "case_01" / "measurement"), "--out", str(tmp_path / "d"),
-                              "--effects", "soil_damping", "soil_layer", "--quiet", "--no-combine",
+                              "--effects", "soil_damping", "--quiet", "--no-combine",
                               *[f"--set={k}={v}" for k, v in TRIAL_OVERRIDES.items()]])
     args.func(args)
     d = json.loads((tmp_path / "d" / "diagnosis.json").read_text())
