@@ -149,7 +149,7 @@ def test_other_wheels_superposition_equals_propagating_the_superposed_sleeper_fo
     """The linearity that other_wheels rests on, checked against the soil stage itself."""
     from urva_exudyn.passby import simulate
     from urva_exudyn.soil import propagate
-    from urva_exudyn.diagnosis.effects import _delayed
+    from urva_exudyn.diagnosis.effects_vehicle import delayed
     sc = short_scenario(simulation__duration_s=0.12, simulation__time_step_s=1e-4)
     pb = simulate(sc)
     rec = np.array([[7.2, 2.0], [7.2, 8.0]])
@@ -161,7 +161,7 @@ def test_other_wheels_superposition_equals_propagating_the_superposed_sleeper_fo
     size = dict(sleeper_width_m=pb.track.sleeper_width_m, sleeper_length_m=pb.track.sleeper_length_m)
     direct = propagate(pb.time_s, forces + ratio * shifted, pb.sleeper_x_m, sc.soil, rec, **size).velocity_m_s
     g = propagate(pb.time_s, forces, pb.sleeper_x_m, sc.soil, rec, **size).velocity_m_s
-    superposed = g + ratio * _delayed(g, shift * dt, dt)
+    superposed = g + ratio * delayed(g, shift * dt, dt)
     for k in range(2):
         assert np.linalg.norm(superposed[k] - direct[k]) < 0.03 * np.linalg.norm(direct[k])
 

@@ -113,7 +113,7 @@ def test_contact_loss_in_a_coarse_segment_is_found():
     segments = [(0.0, 0.01, 1e-4), (0.01, 0.02, 2e-5), (0.02, 0.03, 1e-4)]
     times = [0.0, 0.005, 0.01, 0.015, 0.025]
     values = [[[1.0, 1.0], [1e-4, 1e-4], [0.0, 0.0]] for _ in times]
-    find = simulate_module._contact_lost_in_coarse_steps
+    from urva_exudyn.passby_plan import contact_lost_in_coarse_steps as find
     assert find(segments, 2e-5, times, values) is None
     values[3][1][0] = -1e-5                     # off the rail in the fine segment: fine
     assert find(segments, 2e-5, times, values) is None

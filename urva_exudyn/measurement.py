@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .csvfile import check_time_axis, read_csv  # noqa: F401 - check_time_axis: diagnosis.align imports it from here
+from .csvfile import read_csv
 from .errors import InputError
 from .files import atomic_output_dir, atomic_write_text, write_csv
 from .scenario import Conditions, Receiver, conditions_from_table, off_track_problem

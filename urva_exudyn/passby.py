@@ -46,9 +46,6 @@ from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_file
                             uniform_samples)
 from .track import GRAVITY_M_S2, Track
 
-#: the former private name (tests of the fault handling call it)
-_contact_lost_in_coarse_steps = contact_lost_in_coarse_steps
-
 __all__ = [  # the solve, and (re-exported) its plan and record
     "dynamic_settings", "PassByModel", "build_passby", "simulate", "solve_static", "SOFT_SUPPORT_DEFLECTION_M",
     "PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",

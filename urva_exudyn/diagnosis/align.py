@@ -42,7 +42,8 @@ from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
 from scipy.signal import correlate, correlation_lags, firwin, kaiserord, resample_poly
 
 from ..errors import InputError
-from ..measurement import QUANTITIES, Run, check_time_axis
+from ..csvfile import check_time_axis
+from ..measurement import QUANTITIES, Run
 
 __all__ = ["DEFAULT_BAND_HZ", "DEFAULT_TAPER_OCTAVES", "DERIVATIVE_ORDER", "RATE_TOLERANCE", "RESAMPLE_PASS", "RESAMPLE_STOP_DB", "Aligned", "align", "align_run", "band_gain", "band_limit", "check_band", "conversion_response", "convert_quantity", "fractional_shift", "noise_std", "rate_ratio", "resample", "spectral_filter"]
 

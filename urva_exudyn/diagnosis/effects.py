@@ -82,7 +82,7 @@ from __future__ import annotations
 from ..errors import InputError
 from .effects_soil import COUPLING_MESH, SleeperCoupling, SoilDamping, SoilLayer
 from .effects_track import TrackStiffness, VoidedSleeper
-from .effects_vehicle import FADE_M, ROUGHNESS_SEED, OtherWheels, RailRoughness, WheelFlat, delayed
+from .effects_vehicle import FADE_M, ROUGHNESS_SEED, OtherWheels, RailRoughness, WheelFlat
 from .model import NONE, Effect
 
 __all__ = ["CATALOGUE", "EFFECTS", "effect", "virtual_effect", "WheelFlat", "RailRoughness", "VoidedSleeper", "TrackStiffness",
@@ -94,10 +94,6 @@ CATALOGUE: tuple[Effect, ...] = (WheelFlat(), RailRoughness(), VoidedSleeper(), 
                                  SleeperCoupling(), SoilLayer(), SoilDamping())
 #: the catalogue and ``none``, by name
 EFFECTS: dict[str, Effect] = {e.name: e for e in (*CATALOGUE, NONE)}
-
-#: ``x(t - delay)`` on the same grid (:func:`~urva_exudyn.diagnosis.effects_vehicle.delayed`)
-_delayed = delayed
-
 
 def virtual_effect(name: str, values: dict) -> tuple[Effect, dict]:
     """The effect instance and parameter values that make a virtual measurement with a known truth.
