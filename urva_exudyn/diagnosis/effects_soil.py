@@ -12,6 +12,7 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from ..soil.params import DEFAULT_Q_REFERENCE_HZ
 from .model import DIFF_STEP, NONE, Effect, Parameter, SimRecord
 
 __all__ = ["COUPLING_MESH", "LAYER_GRID", "LAYER_REFINE_EVALUATIONS", "SOIL_DAMPING_REFERENCE_HZ",
-           "DAMPING_REFINE_EVALUATIONS", "searched_start",
+           "DAMPING_REFINE_EVALUATIONS", "searched_start", "SearchedSoilEffect",
            "SleeperCoupling", "SoilLayer", "SoilDamping"]
 
 #: subdisks (n_x, n_y) per sleeper of the coarse coupled solve (see sleeper_coupling)
@@ -28,7 +29,9 @@ COUPLING_MESH = (1, 9)
 #: f0 of the soil_damping effect's Q(f) = Q0 (f / f0)^n, Hz: inside the band that carries the ground's
 #: energy, so that Q0 and n are nearly independent in the fit
 SOIL_DAMPING_REFERENCE_HZ = DEFAULT_Q_REFERENCE_HZ
-#: evaluations of soil_damping's own refinement from the best grid point
+#: evaluations of soil_damping's own refinement from the best grid point: Q0 and n trade off along a
+#: valley that the catalogue's common budget does not follow to its end (measured: n 0.87 instead of 1
+#: after 12 evaluations, 1.00 after 30)
 DAMPING_REFINE_EVALUATIONS = 20
 
 
@@ -155,15 +158,74 @@ def searched_start(ev, effect, fit_runs, points, evaluations: int) -> dict:
     return dict(best[1])
 
 
+@dataclass(frozen=True)
+class SearchedSoilEffect(Effect):
+    """A soil effect that searches its own start on the fitted runs before the catalogue's common fit:
+    :meth:`coarse_grid`, then a bounded least-squares refinement of every parameter from its best point
+    (:func:`searched_start`, :attr:`refine_evaluations` evaluations), affordable because a soil effect
+    reuses the base pass-by.
+
+    Attributes
+    ----------
+    start : dict or None
+        The start found by :meth:`prepared` on the fitted runs (SI units, as the effect's parameters);
+        None: not searched, the grid is :meth:`coarse_grid`.
+    """
+
+    #: evaluations of the refinement from the grid's best point
+    refine_evaluations: ClassVar[int] = 20
+    start: dict | None = field(default=None, compare=False)
+
+    def coarse_grid(self, model):
+        """The points searched first (each subclass its own).
+
+        Parameters
+        ----------
+        model : RunModel
+            A fitted run's model.
+
+        Returns
+        -------
+        list of dict
+            Parameter values (SI units).
+        """
+        raise NotImplementedError
+
+    def prepared(self, ev, fit_runs):
+        """The start of the fit, searched on the fitted runs (class docstring).
+
+        Parameters
+        ----------
+        ev : Evaluator
+            The evaluator holding the runs' models and measured records.
+        fit_runs : sequence of int
+            Indices of the runs the effect is fitted on (only their data enter).
+
+        Returns
+        -------
+        SearchedSoilEffect
+            A copy with :attr:`start` set, or itself when the first fitted run has no ground sensor.
+        """
+        model = ev.models[fit_runs[0]]
+        if not model.ground_sensors:
+            return self
+        start = searched_start(ev, self, fit_runs, self.coarse_grid(model), self.refine_evaluations)
+        return dataclasses.replace(self, start=start)
+
+    def grid(self, model):
+        return [dict(self.start)] if self.start is not None else self.coarse_grid(model)
+
+
 #: the (thickness_m, layer_c_s_m_s) grid of soil_layer's own search, at the base soil's Q: the gap is
 #: sharp in the layer's shear speed (15 m/s off: +3 to +6 dB in the blind trial's cases), hence 10 m/s steps
 LAYER_GRID = tuple((h, c) for h in (0.5, 0.9, 1.6, 2.8, 5.0) for c in np.arange(65.0, 156.0, 10.0))
-#: evaluations of soil_layer's own refinement from the best grid point
+#: evaluations of soil_layer's own refinement from the best grid point: the gap's minimum is too narrow
+#: for the grid and the catalogue's common budget alone
 LAYER_REFINE_EVALUATIONS = 20
 
 
 @dataclass(frozen=True)
-class SoilLayer(Effect):
+class SoilLayer(SearchedSoilEffect):
     """``soil_layer``: one layer over the base soil (thickness, shear speed, Q), computed with the layered
     ground's exact Green's function on the base soil's sleeper mesh; its own start (:meth:`prepared`).
 
@@ -185,7 +247,7 @@ class SoilLayer(Effect):
                           "speed and differs in Q only, nor a thin slow layer from a thicker faster one with "
                           "two ground sensors; separated by a dispersion curve (SASW/MASW) or a falling-weight "
                           "transfer at several distances, and a borehole or cone test")
-    start: dict | None = field(default=None, compare=False)
+    refine_evaluations: ClassVar[int] = LAYER_REFINE_EVALUATIONS
 
     def coarse_grid(self, model):
         """:data:`LAYER_GRID` (thin slow and thick faster layers trade off: local minima), Q at the base soil's.
@@ -202,33 +264,6 @@ class SoilLayer(Effect):
         """
         q = min(60.0, max(4.0, _quality(model.scenario.soil)))
         return [{"thickness_m": h, "layer_c_s_m_s": c, "layer_quality_factor": q} for h, c in LAYER_GRID]
-
-    def prepared(self, ev, fit_runs):
-        """The start of the fit, searched on the fitted runs: the grid, then a bounded least-squares
-        refinement of the three parameters from its best point (:data:`LAYER_REFINE_EVALUATIONS`
-        evaluations): the gap's minimum is too narrow for a 16-point grid and the catalogue's
-        common budget alone.
-
-        Parameters
-        ----------
-        ev : Evaluator
-            The evaluator holding the runs' models and measured records.
-        fit_runs : sequence of int
-            Indices of the runs the effect is fitted on (only their data enter).
-
-        Returns
-        -------
-        SoilLayer
-            A copy with :attr:`start` set, or itself when the first fitted run has no ground sensor.
-        """
-        model = ev.models[fit_runs[0]]
-        if not model.ground_sensors:
-            return self
-        start = searched_start(ev, self, fit_runs, self.coarse_grid(model), LAYER_REFINE_EVALUATIONS)
-        return dataclasses.replace(self, start=start)
-
-    def grid(self, model):
-        return [dict(self.start)] if self.start is not None else self.coarse_grid(model)
 
     @staticmethod
     def layered(soil, values):
@@ -267,7 +302,7 @@ def _quality(soil) -> float:
 
 
 @dataclass(frozen=True)
-class SoilDamping(Effect):
+class SoilDamping(SearchedSoilEffect):
     """``soil_damping``: another material damping of a homogeneous soil, Q(f) = Q0 (f / f0)^n.
 
     ``quality_factor`` is Q0 = Q at f0 = :data:`SOIL_DAMPING_REFERENCE_HZ` and
@@ -298,8 +333,7 @@ class SoilDamping(Effect):
                           "sensors a Q0 trades off against n; separated by ground sensors at three or more "
                           "distances (the slope of level against distance, band by band, gives alpha(f)) and a "
                           "dispersion curve from a surface-wave test")
-
-    start: dict | None = field(default=None, compare=False)
+    refine_evaluations: ClassVar[int] = DAMPING_REFINE_EVALUATIONS
 
     @staticmethod
     def coarse_grid(model):
@@ -317,33 +351,6 @@ class SoilDamping(Effect):
         """
         return [{"quality_factor": 6.0, "q_exponent": 0.0}, {"quality_factor": 25.0, "q_exponent": 0.0},
                 {"quality_factor": 12.5, "q_exponent": 1.0}]
-
-    def prepared(self, ev, fit_runs):
-        """The start of the fit, searched on the fitted runs (:func:`searched_start`,
-        :data:`DAMPING_REFINE_EVALUATIONS` evaluations): Q0 and n trade off along a valley that the
-        catalogue's common budget does not follow to its end (measured: n 0.87 instead of 1 after 12
-        evaluations, 1.00 after 30).
-
-        Parameters
-        ----------
-        ev : Evaluator
-            The evaluator holding the runs' models and measured records.
-        fit_runs : sequence of int
-            Indices of the runs the effect is fitted on (only their data enter).
-
-        Returns
-        -------
-        SoilDamping
-            A copy with :attr:`start` set, or itself when the first fitted run has no ground sensor.
-        """
-        model = ev.models[fit_runs[0]]
-        if not model.ground_sensors:
-            return self
-        start = searched_start(ev, self, fit_runs, self.coarse_grid(model), DAMPING_REFINE_EVALUATIONS)
-        return dataclasses.replace(self, start=start)
-
-    def grid(self, model):
-        return [dict(self.start)] if self.start is not None else self.coarse_grid(model)
 
     @staticmethod
     def damped(soil, values):
