@@ -143,11 +143,20 @@ class RailInterpolation:
         length = b - a
         xi = (x_m - a) / length
         if self.theory == "timoshenko":
-            s = 2.0 * xi - 1.0
-            return (0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0))
-        xi2 = xi * xi
-        xi3 = xi2 * xi
-        return (1 - 3 * xi2 + 2 * xi3, length * (xi - 2 * xi2 + xi3), 3 * xi2 - 2 * xi3, length * (xi3 - xi2))
+            return _lagrange_weights(2.0 * xi - 1.0)
+        return _hermite_weights(xi, length)
+
+
+def _hermite_weights(xi, length: float) -> tuple:
+    """Cubic Hermite weights of (y_a, y'_a, y_b, y'_b) at xi = (x - x_a) / length (scalars or arrays)."""
+    xi2 = xi * xi
+    xi3 = xi2 * xi
+    return (1 - 3 * xi2 + 2 * xi3, length * (xi - 2 * xi2 + xi3), 3 * xi2 - 2 * xi3, length * (xi3 - xi2))
+
+
+def _lagrange_weights(s) -> tuple:
+    """Quadratic Lagrange weights of (y_a, y_mid, y_b) at s in [-1, 1] (scalars or arrays)."""
+    return (0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0))
 
 
 def hermite_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
@@ -170,10 +179,7 @@ def hermite_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
         (..., 4) weights of (y_a, y'_a, y_b, y'_b).
     """
     length = x_b - x_a
-    xi = (np.asarray(x_m, dtype=float) - x_a) / length
-    xi2, xi3 = xi * xi, xi * xi * xi
-    return np.stack([1 - 3 * xi2 + 2 * xi3, length * (xi - 2 * xi2 + xi3),
-                     3 * xi2 - 2 * xi3, length * (xi3 - xi2)], axis=-1)
+    return np.stack(_hermite_weights((np.asarray(x_m, dtype=float) - x_a) / length, length), axis=-1)
 
 
 def lagrange_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
@@ -194,8 +200,7 @@ def lagrange_shape(x_m, x_a: float, x_b: float) -> np.ndarray:
     numpy.ndarray
         (..., 3) weights of (y_a, y_mid, y_b).
     """
-    s = 2.0 * (np.asarray(x_m, dtype=float) - x_a) / (x_b - x_a) - 1.0
-    return np.stack([0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)], axis=-1)
+    return np.stack(_lagrange_weights(2.0 * (np.asarray(x_m, dtype=float) - x_a) / (x_b - x_a) - 1.0), axis=-1)
 
 
 # ---------------------------------------------------------------------------
