@@ -38,7 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, SolverError
-from .passby_plan import (PassByGeometry, PassBySettings, bounded_segments, centre_path_table,
+from .passby_plan import (AUTO, PassByGeometry, PassBySettings, auto_coarse_time_step, bounded_segments,
+                          centre_path_table, resolve_coarse_time_step,
                           contact_lost_in_coarse_steps, lay_track_around, output_grid, passby_settings_from_table,
                           plan_of_scenario, plan_passby, segment_steps, time_segments, track_model_note)
 from .passby_window import chunk_segments, unloaded_sleeper, window_chunks, window_end_loads, window_track
@@ -235,7 +236,8 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
     from .vehicle_build import add_body_sensors, build_vehicle
     from .vehicle_graphics import add_passby_graphics
 
-    settings = settings or scenario.simulation
+    settings = resolve_coarse_time_step(settings or scenario.simulation, scenario.track,
+                                        scenario.soil_model.frequency_max_hz)
     c = scenario.conditions
     geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
     if profile is None:
@@ -357,6 +359,10 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     """
     import exudyn as exu
     settings = settings or scenario.simulation
+    auto = None
+    if settings.coarse_time_step_s == AUTO:
+        _, auto = auto_coarse_time_step(settings, scenario.track, scenario.soil_model.frequency_max_hz)
+        settings = resolve_coarse_time_step(settings, scenario.track, scenario.soil_model.frequency_max_hz)
     geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
     full_track = geometry.track
     wheel_x = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
@@ -416,7 +422,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         if isinstance(cause, InputError):
             raise cause from None
         if h > settings.time_step_s:
-            step = (f"there the step was simulation.coarse_time_step_s = {h:g} s: set a smaller one "
+            chosen = " (chosen by \"auto\")" if auto is not None else ""
+            step = (f"there the step was simulation.coarse_time_step_s = {h:g} s{chosen}: set a smaller one "
                     "(0: the fine step throughout)")
         else:
             step = f"there the step was simulation.time_step_s = {h:g} s: set a smaller one"
@@ -466,6 +473,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     info = {"contact_calls": recording.contact_calls, "steps": sum(segment_steps(seg) for seg in segments),
             "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
             "coordinates": recording.coordinates, **track_model_note(track, settings)}
+    if auto is not None:
+        info["coarse_time_step_auto"] = auto
     if windowed:
         info["track_window"] = {"track_window_m": settings.track_window_m, "chunks": len(chunks),
                                 "largest_window_sleepers": max(len(ch.track.supports) for ch in chunks),

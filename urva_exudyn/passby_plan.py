@@ -21,7 +21,8 @@ from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
 __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
            "time_segments", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps",
            "OUTPUT_SEGMENT_STEPS", "bounded_segments", "plan_of_scenario", "output_grid", "centre_path_table",
-           "track_model_note"]
+           "track_model_note", "AUTO", "AUTO_STEPS_PER_PERIOD", "support_resonance_hz", "auto_coarse_time_step",
+           "resolve_coarse_time_step"]
 
 
 # ---------------------------------------------------------------------------
@@ -36,8 +37,10 @@ class PassBySettings:
     ----------
     time_step_s : float
         The fine step, in s (at the impacts).
-    coarse_time_step_s : float or None
-        The step away from the impacts, in s (None: the fine step throughout).
+    coarse_time_step_s : float, "auto" or None
+        The step away from the impacts, in s (None: the fine step throughout;
+        ``"auto"``: chosen from the highest frequency the outputs need,
+        :func:`auto_coarse_time_step`, resolved by :func:`resolve_coarse_time_step`).
     fine_before_s, fine_after_s : float
         Fine steps from this long before each wheel meets an irregularity to
         this long after it left it, in s.
@@ -76,7 +79,7 @@ class PassBySettings:
     """
 
     time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
-    coarse_time_step_s: float | None = 1e-4  # away from the impacts (None: time_step_s throughout)
+    coarse_time_step_s: float | str | None = 1e-4  # away from the impacts (None: time_step_s throughout; "auto")
     fine_before_s: float = 0.002           # fine steps from this long before each wheel's encounter ...
     fine_after_s: float = 0.02             # ... to this long after its departure
     spectral_radius: float = 0.8
@@ -98,6 +101,10 @@ class PassBySettings:
     output_rate_hz: float | None = None    # stored signals at this rate (None: every fine step)
 
 
+#: ``simulation.coarse_time_step_s = "auto"``
+AUTO = "auto"
+
+
 def passby_settings_from_table(table: Table) -> PassBySettings:
     """The settings of a pass-by from the scenario's ``[simulation]`` table.
 
@@ -110,7 +117,8 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
     -------
     PassBySettings
         The settings (defaults for keys not given; ``coarse_time_step_s`` or
-        ``track_window_m`` of 0: off).
+        ``track_window_m`` of 0: off; ``coarse_time_step_s = "auto"`` kept as
+        the string, resolved per scenario by :func:`resolve_coarse_time_step`).
 
     Raises
     ------
@@ -120,11 +128,17 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
     d = PassBySettings()
     duration = table.raw("duration_s", None)
     coarse = table.raw("coarse_time_step_s", d.coarse_time_step_s)
+    if isinstance(coarse, str) and coarse.strip().lower() == AUTO:
+        coarse = AUTO
+    elif coarse is not None and (isinstance(coarse, (bool, str)) or not isinstance(coarse, (int, float))
+                                 or not math.isfinite(coarse) or coarse < 0):
+        raise table.error("coarse_time_step_s", 'must be a step in s > 0, 0 (the fine step throughout) or '
+                          '"auto" (chosen from the highest frequency the outputs need)', coarse)
     window = table.raw("track_window_m", None)
     rate = table.raw("output_rate_hz", None)
     settings = PassBySettings(
         time_step_s=table.positive("time_step_s", d.time_step_s),
-        coarse_time_step_s=None if coarse is None or coarse == 0 else table.positive("coarse_time_step_s", coarse),
+        coarse_time_step_s=AUTO if coarse == AUTO else None if coarse is None or coarse == 0 else float(coarse),
         fine_before_s=table.nonnegative("fine_before_s", d.fine_before_s),
         fine_after_s=table.nonnegative("fine_after_s", d.fine_after_s),
         spectral_radius=table.number("spectral_radius", d.spectral_radius, minimum=0.0, maximum=1.0),
@@ -147,6 +161,131 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
     )
     table.finish()
     return settings
+
+
+# ---------------------------------------------------------------------------
+# The coarse step chosen from the outputs (coarse_time_step_s = "auto")
+# ---------------------------------------------------------------------------
+
+#: steps per period of the highest frequency the outputs need (``coarse_time_step_s = "auto"``): generalized-alpha
+#: (spectral radius 0.8, undamped oscillator) then lengthens that period by 0.86 % and damps it by 2e-5 of critical
+#: (10 steps: 3.4 %; 30 steps: 0.39 %)
+AUTO_STEPS_PER_PERIOD = 20
+
+
+def support_resonance_hz(track: Track) -> float:
+    """The highest vertical resonance of the track's supports, in Hz: a bay of rail on the pad over the sleeper on
+    the ballast.
+
+    Per present support, the upper eigenfrequency of the two masses
+    m_1 = rho A L (the rail over one bay of length L) and m_2 (the half
+    sleeper), joined by the pad k_p and held by the ballast k_b:
+    K = [[k_p, -k_p], [-k_p, k_p + k_b]], M = diag(m_1, m_2).  For the Haeren
+    track (k_p = 90 MN/m, k_b = 25.5 MN/m, m_1 = 36.1 kg, m_2 = 45.4 kg) the
+    two are 86.5 and 346.6 Hz.  It is the highest frequency at which the
+    sleeper forces (the soil's input) ring after an impact.
+
+    Parameters
+    ----------
+    track : Track
+        The track (its rail and supports).
+
+    Returns
+    -------
+    float
+        The largest such frequency over the supports, in Hz (0 without a present support).
+    """
+    m_rail = track.rail.mass_per_length_kg_m * track.nominal_spacing_m
+    highest = 0.0
+    for s in track.present:
+        k_p, k_b, m_s = s.k_pad_n_per_m, s.k_ballast_n_per_m, s.sleeper_mass_kg
+        trace = k_p / m_rail + (k_p + k_b) / m_s
+        determinant = k_p * k_b / (m_rail * m_s)
+        omega2 = 0.5 * trace + math.sqrt(max(0.25 * trace ** 2 - determinant, 0.0))
+        highest = max(highest, math.sqrt(omega2) / (2 * math.pi))
+    return highest
+
+
+def auto_coarse_time_step(settings: PassBySettings, track: Track, soil_frequency_max_hz: float | None
+                          ) -> tuple[float | None, dict]:
+    """The coarse step of ``coarse_time_step_s = "auto"``: chosen from the highest frequency the outputs need.
+
+    Away from the irregularities (the coarse stretches begin ``fine_after_s``
+    after each wheel left one) the record holds the quasi-static load moving
+    over the sleepers and the decay of what the impacts excited.  The
+    frequencies the outputs need from it are
+
+    * the soil stage's upper frequency f_max (``soil_model.frequency_max_hz``,
+      500 Hz by default): the ground motion is computed from the sleeper
+      forces up to f_max and nothing above;
+    * the Nyquist frequency of ``output_rate_hz`` when set (the record is
+      stored up to it);
+    * the highest support resonance of the track, :func:`support_resonance_hz`
+      (346.6 Hz for the Haeren track): the sleeper forces, an output of their
+      own, ring at it after each impact, whatever the soil's f_max.
+
+    The step is 1 / (:data:`AUTO_STEPS_PER_PERIOD` f), f the highest of these
+    (20 steps per period: generalized-alpha at spectral radius 0.8 lengthens
+    that period by 0.86 %), rounded down to a whole number of fine steps.
+    Not needed, hence not resolved: the pinned-pinned resonance (875 Hz for the
+    Haeren rail) and the wheel-rail contact resonance (above 1 kHz).  Both are
+    excited by the irregularities, where the fine step runs, and have decayed
+    when the coarse stretch begins.  A moving constant load excites the
+    pinned-pinned mode only at the harmonic f_pp d / v of the sleeper-passing
+    frequency (the 63rd at 10 m/s), and both lie above the ground band.  For the
+    default scenario f = 500 Hz and the step is 1e-4 s, today's default.  A
+    step at or below the fine step gives the fine step throughout (None).
+
+    Parameters
+    ----------
+    settings : PassBySettings
+        ``time_step_s`` and ``output_rate_hz``.
+    track : Track
+        The pass-by's track.
+    soil_frequency_max_hz : float or None
+        The soil stage's upper frequency, in Hz (None: no soil stage).
+
+    Returns
+    -------
+    tuple
+        (coarse step in s, or None for the fine step throughout; a dict: the
+        frequencies considered in Hz, the one that set the step and the step).
+    """
+    needed = {"support_resonance_hz": support_resonance_hz(track)}
+    if soil_frequency_max_hz is not None:
+        needed["soil_frequency_max_hz"] = float(soil_frequency_max_hz)
+    if settings.output_rate_hz is not None:
+        needed["output_nyquist_hz"] = 0.5 * float(settings.output_rate_hz)
+    by = max(needed, key=needed.get)
+    frequency = needed[by]
+    fine = settings.time_step_s
+    ratio = 1 if frequency <= 0 else int(math.floor(1.0 / (AUTO_STEPS_PER_PERIOD * frequency * fine) + 1e-9))
+    step = ratio * fine if ratio > 1 else None
+    return step, {**needed, "set_by": by, "steps_per_period": AUTO_STEPS_PER_PERIOD, "coarse_time_step_s": step}
+
+
+def resolve_coarse_time_step(settings: PassBySettings, track: Track, soil_frequency_max_hz: float | None
+                             ) -> PassBySettings:
+    """``settings`` with ``coarse_time_step_s = "auto"`` replaced by its step (:func:`auto_coarse_time_step`).
+
+    Parameters
+    ----------
+    settings : PassBySettings
+        The settings (returned as they are unless the coarse step is ``"auto"``).
+    track : Track
+        The pass-by's track.
+    soil_frequency_max_hz : float or None
+        The soil stage's upper frequency, in Hz (None: no soil stage).
+
+    Returns
+    -------
+    PassBySettings
+        The settings with a coarse step in s (or None: the fine step throughout).
+    """
+    if settings.coarse_time_step_s != AUTO:
+        return settings
+    step, _ = auto_coarse_time_step(settings, track, soil_frequency_max_hz)
+    return dataclasses.replace(settings, coarse_time_step_s=step)
 
 
 # ---------------------------------------------------------------------------
