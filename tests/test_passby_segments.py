@@ -53,3 +53,22 @@ def test_fine_steps_follow_a_joint_and_keep_its_peaks(tmp_path):
         assert a == pytest.approx(b, rel=1e-3), name
     for wa, wb in zip(adaptive.wheels, fine.wheels):
         assert wa.force_n.max() == pytest.approx(wb.force_n.max(), rel=1e-3), wa.name
+
+
+def test_auto_coarse_step_follows_the_highest_frequency_the_outputs_need():
+    from urva_exudyn.errors import InputError
+    from urva_exudyn.passby_plan import auto_coarse_time_step, resolve_coarse_time_step, support_resonance_hz
+    scenario = load_scenario(None, ["simulation.coarse_time_step_s=auto"])
+    settings, track = scenario.simulation, scenario.track
+    assert settings.coarse_time_step_s == "auto"
+    assert support_resonance_hz(track) == pytest.approx(346.6, abs=0.1)   # rail bay on the pad over the sleeper
+    # the default scenario: the soil's 500 Hz at 20 steps per period, today's default coarse step
+    assert resolve_coarse_time_step(settings, track, 500.0).coarse_time_step_s == pytest.approx(1e-4, rel=1e-12)
+    assert auto_coarse_time_step(settings, track, 1000.0)[0] == pytest.approx(4e-5, rel=1e-12)
+    step, why = auto_coarse_time_step(settings, track, 5.0)       # the sleeper forces still ring at 347 Hz
+    assert why["set_by"] == "support_resonance_hz" and step == pytest.approx(1.4e-4, rel=1e-12)
+    rate = load_scenario(None, ["simulation.coarse_time_step_s=auto", "simulation.output_rate_hz=10000"]).simulation
+    assert auto_coarse_time_step(rate, track, 500.0)[0] is None     # a 5 kHz record: the fine step throughout
+    for bad in ("fast", "-1", "true"):
+        with pytest.raises(InputError, match='simulation.coarse_time_step_s.*"auto"'):
+            load_scenario(None, [f"simulation.coarse_time_step_s={bad}"])

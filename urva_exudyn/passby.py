@@ -41,7 +41,8 @@ from .errors import InputError, SolverError
 from .passby_plan import (AUTO, PassByGeometry, PassBySettings, auto_coarse_time_step, bounded_segments,
                           centre_path_table, resolve_coarse_time_step,
                           contact_lost_in_coarse_steps, lay_track_around, output_grid, passby_settings_from_table,
-                          plan_of_scenario, plan_passby, segment_steps, time_segments, track_model_note)
+                          plan_of_scenario, plan_passby, segment_steps, time_segments, track_model_note,
+                          wheel_impacts)
 from .passby_window import chunk_segments, unloaded_sleeper, window_chunks, window_end_loads, window_track
 from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
                             uniform_samples)
@@ -371,7 +372,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                               localised=localised, contact=SimpleNamespace(
                                   wheels=[SimpleNamespace(x_start_m=x) for x in wheel_x]))   # what time_segments reads
     fine = [(t0, t1) for t0, t1, h in time_segments(planned) if h <= settings.time_step_s * (1 + 1e-9)]
-    chunks = window_chunks(geometry, wheel_x, speed, settings, fine)
+    chunks = window_chunks(geometry, wheel_x, speed, settings, fine, wheel_impacts(planned))
     windowed = chunks is not None
     unloaded = _unloaded_track_state(full_track) if windowed else None
     first_window = None if not windowed else (chunks[0].track, chunks[0].start_s, chunks[0].end_s,

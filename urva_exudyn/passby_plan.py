@@ -19,7 +19,7 @@ from .tomlio import Table
 from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
 
 __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "plan_passby", "lay_track_around",
-           "time_segments", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps",
+           "time_segments", "wheel_impacts", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps",
            "OUTPUT_SEGMENT_STEPS", "bounded_segments", "plan_of_scenario", "output_grid", "centre_path_table",
            "track_model_note", "AUTO", "AUTO_STEPS_PER_PERIOD", "support_resonance_hz", "auto_coarse_time_step",
            "resolve_coarse_time_step"]
@@ -71,6 +71,10 @@ class PassBySettings:
     track_retire_load_fraction : float
         A sleeper leaves the window once its dynamic ballast force is below
         this fraction of the smallest static wheel load.
+    track_window_impact_m : float
+        While a wheel is in an impact, the window reaches this far behind and
+        beyond it, in m (the rail's cut ends reflect the impact's waves;
+        :func:`urva_exudyn.passby_window.window_chunks`).
     output_rate_hz : float or None
         The record's sample rate, in Hz (None: every fine step).  The solve
         is then cut into segments of at most :data:`OUTPUT_SEGMENT_STEPS`
@@ -98,6 +102,7 @@ class PassBySettings:
     loss_factor_frequency_hz: float = DEFAULT_LOSS_FACTOR_FREQUENCY_HZ  # loss factors -> viscous dampers here
     track_window_m: float | None = None    # a track window this far behind and ahead of the wheels (None: full track)
     track_retire_load_fraction: float = 1e-3  # a sleeper leaves the window below this x the smallest wheel load
+    track_window_impact_m: float = 14.0    # the window's reach around a wheel in an impact (cut ends reflect)
     output_rate_hz: float | None = None    # stored signals at this rate (None: every fine step)
 
 
@@ -157,6 +162,7 @@ def passby_settings_from_table(table: Table) -> PassBySettings:
         loss_factor_frequency_hz=table.positive("loss_factor_frequency_hz", d.loss_factor_frequency_hz),
         track_window_m=None if window is None or window == 0 else table.positive("track_window_m"),
         track_retire_load_fraction=table.positive("track_retire_load_fraction", d.track_retire_load_fraction),
+        track_window_impact_m=table.nonnegative("track_window_impact_m", d.track_window_impact_m),
         output_rate_hz=None if rate is None or rate == 0 else table.positive("output_rate_hz"),
     )
     table.finish()
@@ -442,18 +448,10 @@ def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
     s = pm.settings
     end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
     coarse = s.coarse_time_step_s
-    ranges = list(pm.geometry.fine_ranges_m or ())
-    if pm.phases_m is not None:
-        ranges.insert(0, (pm.phases_m[0], pm.phases_m[3]))
-    if coarse is None or coarse <= s.time_step_s or not ranges or pm.speed_m_s <= 0 or not pm.localised:
+    impacts = wheel_impacts(pm)
+    if coarse is None or coarse <= s.time_step_s or impacts is None:
         return [(0.0, end, s.time_step_s)]
-    windows = []
-    for wheel in pm.contact.wheels:
-        for x_lo, x_hi in ranges:
-            t_enc = (x_lo - wheel.x_start_m) / pm.speed_m_s - s.fine_before_s
-            t_dep = (x_hi - wheel.x_start_m) / pm.speed_m_s + s.fine_after_s
-            if t_enc < end and t_dep > 0:
-                windows.append((max(t_enc, 0.0), min(t_dep, end)))
+    windows = [(lo, hi) for _, lo, hi in impacts]
     if not windows:
         return [(0.0, end, coarse if coarse > s.time_step_s else s.time_step_s)]
     windows.sort()
@@ -477,6 +475,43 @@ def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
     if end > t + 1e-12:
         segments.append((t, end, grid))
     return segments
+
+
+def wheel_impacts(pm: "PassByModel") -> list[tuple[float, float, float]] | None:
+    """(wheel's x at t = 0 in m, start in s, end in s) of every wheel's contact with every localised irregularity.
+
+    A wheel's impact lasts from ``fine_before_s`` before it meets the
+    irregularity (the step, or a range of :func:`irregularity_ranges`) to
+    ``fine_after_s`` after it left it, clipped to the record: the stretch
+    :func:`time_segments` gives the fine step.
+
+    Parameters
+    ----------
+    pm : urva_exudyn.passby.PassByModel
+        The model (or an object with its ``settings``, ``geometry``, ``phases_m``,
+        ``speed_m_s``, ``localised`` and ``contact.wheels[].x_start_m``).
+
+    Returns
+    -------
+    list of tuple or None
+        The impacts, in wheel order; None when there is none to localise
+        (at rest, no irregularity, or irregularities met everywhere).
+    """
+    s = pm.settings
+    end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
+    ranges = list(pm.geometry.fine_ranges_m or ())
+    if pm.phases_m is not None:
+        ranges.insert(0, (pm.phases_m[0], pm.phases_m[3]))
+    if not ranges or pm.speed_m_s <= 0 or not pm.localised:
+        return None
+    impacts = []
+    for wheel in pm.contact.wheels:
+        for x_lo, x_hi in ranges:
+            t_enc = (x_lo - wheel.x_start_m) / pm.speed_m_s - s.fine_before_s
+            t_dep = (x_hi - wheel.x_start_m) / pm.speed_m_s + s.fine_after_s
+            if t_enc < end and t_dep > 0:
+                impacts.append((wheel.x_start_m, max(t_enc, 0.0), min(t_dep, end)))
+    return impacts
 
 
 def contact_lost_in_coarse_steps(segments, fine_step_s: float, times_s: list, values: list) -> float | None:

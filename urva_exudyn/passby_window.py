@@ -40,8 +40,8 @@ class WindowChunk:
 
 
 def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_m_s: float,
-                  settings: PassBySettings, fine_intervals_s: list[tuple[float, float]] = ()
-                  ) -> list[WindowChunk] | None:
+                  settings: PassBySettings, fine_intervals_s: list[tuple[float, float]] = (),
+                  impacts: list[tuple[float, float, float]] | None = ()) -> list[WindowChunk] | None:
     """Cut a pass-by into chunks solved on a track window that travels with the vehicle.
 
     In each chunk the wheels travel half the window length
@@ -51,6 +51,17 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
     ``end_margin_m``).  Chunk boundaries lie on the coarse time grid and
     outside the fine-step intervals no longer than a chunk (an impact is
     never split: a boundary that would fall inside one moves to its end).
+
+    While a wheel is in an impact (``impacts``), the chunk's track reaches
+    ``settings.track_window_impact_m`` = R behind and beyond that wheel as
+    well: a cut end of the rail reflects the bending waves of the impact, and
+    closer than about 14 m they come back to the wheel.  Measured on the
+    whole tram at 8.3 m/s over the 1 mm step, the leading tyre's acceleration
+    peak against a rail 18 m longer ahead: +1.9 % with the rail's end 6.1 m
+    beyond the step, +2.4 % at 6.8 m, +0.34 % at 9.0 m, -0.34 % at 11.2 m,
+    -0.10 % at 12.6 m, -0.010 % at 14.0 m, +0.004 % at 16.2 m.  The front of
+    the window never moves back (the sleepers ahead that an impact reached
+    stay until the window passes them).
 
     Parameters
     ----------
@@ -64,6 +75,9 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
         ``track_window_m``, ``end_margin_m``, the time steps.
     fine_intervals_s : list of tuple
         (start, end) in s of the fine-step segments (:func:`time_segments`).
+    impacts : list of tuple or None
+        (wheel's x at t = 0 in m, start in s, end in s) of each wheel's impact
+        (:func:`urva_exudyn.passby_plan.wheel_impacts`; None or empty: none).
 
     Returns
     -------
@@ -92,7 +106,8 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
     end = math.ceil(geometry.end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
     travel_s = max(0.5 * w, track.nominal_spacing_m) / speed_m_s
     step_s = max(grid, round(travel_s / grid) * grid)
-    chunks, t = [], 0.0
+    impact_reach = max(settings.track_window_impact_m, reach)
+    chunks, t, front = [], 0.0, -math.inf
     while t < end - 1e-12:
         t1 = min(t + step_s, end)
         if end - t1 < 0.5 * step_s:
@@ -100,8 +115,13 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
         for lo, hi in fine_intervals_s:
             if hi - lo <= step_s and lo + 1e-12 < t1 < hi - 1e-12:
                 t1 = min(hi, end)
-        part = window_track(track, trail + speed_m_s * t - reach, lead + speed_m_s * t1 + reach)
-        chunks.append(WindowChunk(t, t1, part))
+        x_from, x_to = trail + speed_m_s * t - reach, lead + speed_m_s * t1 + reach
+        for x0, lo, hi in impacts or ():
+            if lo < t1 - 1e-12 and hi > t + 1e-12:
+                x_from = min(x_from, x0 + speed_m_s * max(lo, t) - impact_reach)
+                x_to = max(x_to, x0 + speed_m_s * min(hi, t1) + impact_reach)
+        front = x_to = max(x_to, front)
+        chunks.append(WindowChunk(t, t1, window_track(track, x_from, x_to)))
         t = t1
     if len(chunks) == 1 or all(len(c.track.supports) == len(track.supports) for c in chunks):
         return None
