@@ -115,7 +115,9 @@ def test_a_windowed_passby_reproduces_the_full_track_over_40_m():
 
 
 def test_a_short_windowed_passby_carries_the_weight_on_fewer_sleepers():
-    scenario = load_scenario(None, ["simulation.settle_distance_m=8", f"simulation.track_window_m={WINDOW_M}"])
+    # without the impact reach: on this short record the window around the impacts would be the whole track
+    scenario = load_scenario(None, ["simulation.settle_distance_m=8", f"simulation.track_window_m={WINDOW_M}",
+                                    "simulation.track_window_impact_m=0"])
     windowed = simulate(scenario)
     window = windowed.info["track_window"]
     assert window["chunks"] >= 2 and window["largest_window_sleepers"] < windowed.info["sleepers"]
@@ -126,3 +128,31 @@ def test_a_short_windowed_passby_carries_the_weight_on_fewer_sleepers():
         windowed.weight_n - windowed.track.rail.mass_per_length_kg_m * 9.81
         * (windowed.track.rail_end_m - windowed.track.rail_start_m)
         - sum(s.sleeper_mass_kg for s in windowed.track.present) * 9.81, rel=1e-6)
+
+
+def test_the_window_reaches_farther_around_a_wheel_in_an_impact():
+    from types import SimpleNamespace
+    from urva_exudyn.passby_plan import wheel_impacts
+    scenario = load_scenario(None, ["simulation.settle_distance_m=20", f"simulation.track_window_m={WINDOW_M}"])
+    settings = scenario.simulation
+    geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, None, None)
+    wheels = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
+    v = scenario.conditions.speed_m_s
+    impacts = wheel_impacts(SimpleNamespace(settings=settings, geometry=geometry, phases_m=phases, speed_m_s=v,
+                                            localised=localised,
+                                            contact=SimpleNamespace(wheels=[SimpleNamespace(x_start_m=x)
+                                                                            for x in wheels])))
+    assert len(impacts) == len(wheels)
+    chunks = window_chunks(geometry, wheels, v, settings, (), impacts)
+    plain = window_chunks(geometry, wheels, v, settings)
+    reach, bay = settings.track_window_impact_m, geometry.track.nominal_spacing_m
+    full = geometry.track.positions_m
+    for x0, lo, hi in impacts:
+        for chunk in chunks:
+            if lo < chunk.end_s and hi > chunk.start_s:   # the cut ends stay R from the wheel while it is in the impact
+                x = chunk.track.positions_m
+                assert x[0] <= max(x0 + v * max(lo, chunk.start_s) - reach + bay, full[0])
+                assert x[-1] >= min(x0 + v * min(hi, chunk.end_s) + reach - bay, full[-1])
+    fronts = [c.track.positions_m[-1] for c in chunks]
+    assert fronts == sorted(fronts)                        # the front never moves back
+    assert sum(len(c.track.supports) for c in chunks) > sum(len(c.track.supports) for c in plain)
