@@ -58,9 +58,9 @@ def test_fine_steps_follow_a_joint_and_keep_its_peaks(tmp_path):
 def test_auto_coarse_step_follows_the_highest_frequency_the_outputs_need():
     from urva_exudyn.errors import InputError
     from urva_exudyn.passby_plan import auto_coarse_time_step, resolve_coarse_time_step, support_resonance_hz
-    scenario = load_scenario(None, ["simulation.coarse_time_step_s=auto"])
+    scenario = load_scenario(None, [])
     settings, track = scenario.simulation, scenario.track
-    assert settings.coarse_time_step_s == "auto"
+    assert settings.coarse_time_step_s == "auto"                    # the default
     assert support_resonance_hz(track) == pytest.approx(346.6, abs=0.1)   # rail bay on the pad over the sleeper
     # the default scenario: the soil's 500 Hz at 20 steps per period, today's default coarse step
     assert resolve_coarse_time_step(settings, track, 500.0).coarse_time_step_s == pytest.approx(1e-4, rel=1e-12)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from urva_exudyn.passby import _static_settings, _unloaded_track_state, simulate
-from urva_exudyn.passby_plan import plan_of_scenario
+from urva_exudyn.passby_plan import plan_of_scenario, resolve_coarse_time_step
 from urva_exudyn.passby_window import window_chunks, window_end_loads, window_track
 from urva_exudyn.scenario import load_scenario
 from urva_exudyn.track import build_track, element_end_forces, new_system
@@ -69,7 +69,7 @@ def test_end_loads_keep_a_window_of_the_unloaded_track_in_the_full_tracks_static
 
 def test_window_chunks_cover_the_record_and_the_wheels():
     scenario = load_scenario(None, ["simulation.settle_distance_m=20", f"simulation.track_window_m={WINDOW_M}"])
-    settings = scenario.simulation
+    settings = resolve_coarse_time_step(scenario.simulation, scenario.track, scenario.soil_model.frequency_max_hz)
     geometry, vehicle, *_ = plan_of_scenario(scenario, settings, None, None)
     wheels = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
     v = scenario.conditions.speed_m_s
@@ -134,7 +134,7 @@ def test_the_window_reaches_farther_around_a_wheel_in_an_impact():
     from types import SimpleNamespace
     from urva_exudyn.passby_plan import wheel_impacts
     scenario = load_scenario(None, ["simulation.settle_distance_m=20", f"simulation.track_window_m={WINDOW_M}"])
-    settings = scenario.simulation
+    settings = resolve_coarse_time_step(scenario.simulation, scenario.track, scenario.soil_model.frequency_max_hz)
     geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, None, None)
     wheels = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
     v = scenario.conditions.speed_m_s

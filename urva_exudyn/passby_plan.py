@@ -22,7 +22,7 @@ __all__ = ["PassBySettings", "passby_settings_from_table", "PassByGeometry", "pl
            "time_segments", "wheel_impacts", "irregularity_ranges", "DENSE_BREAKPOINTS_PER_M", "contact_lost_in_coarse_steps", "check_time_step", "segment_steps",
            "OUTPUT_SEGMENT_STEPS", "bounded_segments", "plan_of_scenario", "output_grid", "centre_path_table",
            "track_model_note", "AUTO", "AUTO_STEPS_PER_PERIOD", "support_resonance_hz", "auto_coarse_time_step",
-           "resolve_coarse_time_step"]
+           "resolve_coarse_time_step", "resolved_coarse_step"]
 
 
 # ---------------------------------------------------------------------------
@@ -39,8 +39,9 @@ class PassBySettings:
         The fine step, in s (at the impacts).
     coarse_time_step_s : float, "auto" or None
         The step away from the impacts, in s (None: the fine step throughout;
-        ``"auto"``: chosen from the highest frequency the outputs need,
-        :func:`auto_coarse_time_step`, resolved by :func:`resolve_coarse_time_step`).
+        ``"auto"``, the default: chosen from the highest frequency the outputs
+        need, :func:`auto_coarse_time_step`, 1e-4 s for the default scenario;
+        resolved per scenario by :func:`resolve_coarse_time_step`).
     fine_before_s, fine_after_s : float
         Fine steps from this long before each wheel meets an irregularity to
         this long after it left it, in s.
@@ -83,7 +84,8 @@ class PassBySettings:
     """
 
     time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
-    coarse_time_step_s: float | str | None = 1e-4  # away from the impacts (None: time_step_s throughout; "auto")
+    coarse_time_step_s: float | str | None = "auto"  # away from the impacts (None: time_step_s throughout); "auto":
+    #                                        from the outputs' highest frequency, 1e-4 s for the default scenario
     fine_before_s: float = 0.002           # fine steps from this long before each wheel's encounter ...
     fine_after_s: float = 0.02             # ... to this long after its departure
     spectral_radius: float = 0.8
@@ -270,6 +272,30 @@ def auto_coarse_time_step(settings: PassBySettings, track: Track, soil_frequency
     return step, {**needed, "set_by": by, "steps_per_period": AUTO_STEPS_PER_PERIOD, "coarse_time_step_s": step}
 
 
+def resolved_coarse_step(settings: PassBySettings) -> float | None:
+    """``settings.coarse_time_step_s``, refused while still ``"auto"``.
+
+    Parameters
+    ----------
+    settings : PassBySettings
+        Settings passed through :func:`resolve_coarse_time_step`.
+
+    Returns
+    -------
+    float or None
+        The coarse step, in s (None: the fine step throughout).
+
+    Raises
+    ------
+    ValueError
+        For ``"auto"``: the step depends on the scenario (its soil and track).
+    """
+    if settings.coarse_time_step_s == AUTO:
+        raise ValueError('coarse_time_step_s = "auto" depends on the scenario: pass the settings through '
+                         "urva_exudyn.passby_plan.resolve_coarse_time_step first")
+    return settings.coarse_time_step_s
+
+
 def resolve_coarse_time_step(settings: PassBySettings, track: Track, soil_frequency_max_hz: float | None
                              ) -> PassBySettings:
     """``settings`` with ``coarse_time_step_s = "auto"`` replaced by its step (:func:`auto_coarse_time_step`).
@@ -447,7 +473,7 @@ def time_segments(pm: "PassByModel") -> list[tuple[float, float, float]]:
     """
     s = pm.settings
     end = math.ceil(pm.geometry.end_time_s / s.time_step_s - 1e-9) * s.time_step_s
-    coarse = s.coarse_time_step_s
+    coarse = resolved_coarse_step(s)
     impacts = wheel_impacts(pm)
     if coarse is None or coarse <= s.time_step_s or impacts is None:
         return [(0.0, end, s.time_step_s)]

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .passby_plan import PassByGeometry, PassBySettings
+from .passby_plan import PassByGeometry, PassBySettings, resolved_coarse_step
 from .track_data import Track
 
 __all__ = ["WindowChunk", "window_chunks", "window_track", "window_end_loads", "unloaded_sleeper", "chunk_segments"]
@@ -72,7 +72,8 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
     speed_m_s : float
         Vehicle speed, in m/s.
     settings : PassBySettings
-        ``track_window_m``, ``end_margin_m``, the time steps.
+        ``track_window_m``, ``end_margin_m``, the time steps (the coarse one
+        resolved, :func:`urva_exudyn.passby_plan.resolve_coarse_time_step`).
     fine_intervals_s : list of tuple
         (start, end) in s of the fine-step segments (:func:`time_segments`).
     impacts : list of tuple or None
@@ -100,7 +101,7 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
                          field="simulation.track_window_m", value=w)
     reach = max(w, settings.end_margin_m)
     trail, lead = min(wheel_x_start_m), max(wheel_x_start_m)
-    coarse = settings.coarse_time_step_s
+    coarse = resolved_coarse_step(settings)
     ratio = max(1, int(round(coarse / settings.time_step_s))) if coarse else 1
     grid = ratio * settings.time_step_s
     end = math.ceil(geometry.end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
