@@ -2,15 +2,15 @@
 
 Reference: the default scenario (settle 8 m, about 15 m of travel), dt = 1e-5 s
 throughout, Newton to 1e-3 N, on the full track.  Each row changes one
-setting from the defaults (dt = 2e-5 s at the impacts, 1e-4 s elsewhere,
-Newton to 1 N, full track) and gives the largest relative difference of the
+setting from the defaults (dt = 2e-5 s at the impacts, the coarse step
+"auto" elsewhere: 1e-4 s here, Newton to 1 N, full track) and gives the largest relative difference of the
 peaks (every body's acceleration, every contact force, the sleeper force),
 the sleeper forces' RMS difference (all sleepers and times, over the RMS of
 the reference's) and the CPU time per simulated second (this run).
 
-The rows "coarse step auto" are ``simulation.coarse_time_step_s = "auto"``
-(:func:`urva_exudyn.passby_plan.auto_coarse_time_step`); the soil's upper
-frequency changes the pass-by only through that step.  After the table, each
+The rows with "auto" are ``simulation.coarse_time_step_s = "auto"`` (the
+default, :func:`urva_exudyn.passby_plan.auto_coarse_time_step`); the soil's
+upper frequency changes the pass-by only through that step.  After the table, each
 auto row against the fine step throughout (2e-5 s), directly.
 
     python benchmarks/bench_passby_convergence.py [--only auto]
@@ -32,11 +32,10 @@ BASE = ["simulation.settle_distance_m=8"]
 REFERENCE = BASE + ["simulation.time_step_s=1e-5", "simulation.coarse_time_step_s=0",
                     "simulation.newton_absolute_tolerance_n=1e-3"]
 ROWS = [
-    ("defaults (dt 2e-5 s at the impacts, 1e-4 s elsewhere, Newton 1 N)", []),
+    ("defaults (dt 2e-5 s at the impacts, coarse step auto: 1e-4 s elsewhere, Newton 1 N)", []),
     ("dt 2e-5 s throughout", ["simulation.coarse_time_step_s=0"]),
     ("dt 4e-5 s at the impacts", ["simulation.time_step_s=4e-5"]),
     ("coarse step 2e-4 s", ["simulation.coarse_time_step_s=2e-4"]),
-    ("coarse step auto (soil 500 Hz: 1e-4 s)", ["simulation.coarse_time_step_s=auto"]),
     ("coarse step auto, soil 250 Hz (supports' 347 Hz: 1.4e-4 s)",
      ["simulation.coarse_time_step_s=auto", "soil_model.frequency_max_hz=250"]),
     ("coarse step auto, soil 1000 Hz (4e-5 s)",

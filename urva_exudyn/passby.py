@@ -319,12 +319,15 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     """Simulate the pass-by of ``scenario`` (paper sections 2.1 and 4).
 
     Static equilibrium first (:func:`solve_static`), then generalized-alpha in
-    the time segments of :func:`urva_exudyn.passby_plan.time_segments`.  With
+    the time segments of :func:`urva_exudyn.passby_plan.time_segments` (a
+    coarse step ``"auto"`` chosen first,
+    :func:`urva_exudyn.passby_plan.auto_coarse_time_step`).  With
     ``simulation.track_window_m`` set, the track travels with the vehicle
     (:func:`urva_exudyn.passby_plan.window_chunks`): the record is solved in
     chunks, each on the sleepers from ``track_window_m`` behind the trailing
-    wheel to ``track_window_m`` beyond the leading one, the state handed over
-    from chunk to chunk; a sleeper leaves the window only when its dynamic
+    wheel to ``track_window_m`` beyond the leading one (and
+    ``track_window_impact_m`` around a wheel in an impact), the state handed
+    over from chunk to chunk; a sleeper leaves the window only when its dynamic
     ballast force has decayed below ``track_retire_load_fraction`` of the
     smallest static wheel load, and the sleepers outside the window are at the
     unloaded static state of the full track (their force histories are kept
