@@ -185,9 +185,9 @@ def support_resonance_hz(track: Track) -> float:
     """The highest vertical resonance of the track's supports, in Hz: a bay of rail on the pad over the sleeper on
     the ballast.
 
-    Per present support, the upper eigenfrequency of the two masses
-    m_1 = rho A L (the rail over one bay of length L) and m_2 (the half
-    sleeper), joined by the pad k_p and held by the ballast k_b:
+    Per present support (and the track's default one), the upper
+    eigenfrequency of the two masses m_1 = rho A L (the rail over one bay of
+    length L) and m_2 (the half sleeper), joined by the pad k_p and held by the ballast k_b:
     K = [[k_p, -k_p], [-k_p, k_p + k_b]], M = diag(m_1, m_2).  For the Haeren
     track (k_p = 90 MN/m, k_b = 25.5 MN/m, m_1 = 36.1 kg, m_2 = 45.4 kg) the
     two are 86.5 and 346.6 Hz.  It is the highest frequency at which the
@@ -205,7 +205,10 @@ def support_resonance_hz(track: Track) -> float:
     """
     m_rail = track.rail.mass_per_length_kg_m * track.nominal_spacing_m
     highest = 0.0
-    for s in track.present:
+    supports = list(track.present) + ([track.default_support] if track.default_support is not None else [])
+    for s in supports:   # the default support too: the one of the sleepers laid around the step
+        if s.missing:
+            continue
         k_p, k_b, m_s = s.k_pad_n_per_m, s.k_ballast_n_per_m, s.sleeper_mass_kg
         trace = k_p / m_rail + (k_p + k_b) / m_s
         determinant = k_p * k_b / (m_rail * m_s)
