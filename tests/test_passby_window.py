@@ -99,7 +99,7 @@ def test_a_windowed_passby_reproduces_the_full_track():
     assert windowed.info["track_window"]["chunks"] > 2
     result = compare(full, windowed)
     for name, difference in result["peaks"].items():
-        assert abs(difference) < 0.005, name
+        assert abs(difference) < 0.001, name   # 0.5 % asked; the tyre: 0.26 % without the impact reach, 0.0012 % with
     assert result["sleeper_rms"] < 0.01
     assert windowed.sleeper_force_n.shape == full.sleeper_force_n.shape
 
@@ -110,7 +110,7 @@ def test_a_windowed_passby_reproduces_the_full_track_over_40_m():
     assert full.speed_m_s * full.time_s[-1] > 40.0
     result = compare(full, windowed)
     for name, difference in result["peaks"].items():
-        assert abs(difference) < 0.005, name
+        assert abs(difference) < 0.001, name   # 0.5 % asked; the tyre: 0.30 % without the impact reach, 0.032 % with it
     assert result["sleeper_rms"] < 0.01
 
 
