@@ -38,9 +38,11 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, SolverError
-from .passby_plan import (PassByGeometry, PassBySettings, bounded_segments, centre_path_table,
+from .passby_plan import (AUTO, PassByGeometry, PassBySettings, auto_coarse_time_step, bounded_segments,
+                          centre_path_table, resolve_coarse_time_step,
                           contact_lost_in_coarse_steps, lay_track_around, output_grid, passby_settings_from_table,
-                          plan_of_scenario, plan_passby, segment_steps, time_segments, track_model_note)
+                          plan_of_scenario, plan_passby, segment_steps, time_segments, track_model_note,
+                          wheel_impacts)
 from .passby_window import chunk_segments, unloaded_sleeper, window_chunks, window_end_loads, window_track
 from .passby_record import (PassBy, RailHistory, WheelRecord, join_solution_files, uniform_bodies,
                             uniform_samples)
@@ -232,7 +234,8 @@ def build_passby(scenario, *, settings: PassBySettings | None = None, profile=No
     from .vehicle_build import add_body_sensors, build_vehicle
     from .vehicle_graphics import add_passby_graphics
 
-    settings = settings or scenario.simulation
+    settings = resolve_coarse_time_step(settings or scenario.simulation, scenario.track,
+                                        scenario.soil_model.frequency_max_hz)
     c = scenario.conditions
     geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
     if profile is None:
@@ -313,12 +316,15 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     """Simulate the pass-by of ``scenario`` (paper sections 2.1 and 4).
 
     Static equilibrium first (:func:`solve_static`), then generalized-alpha in
-    the time segments of :func:`urva_exudyn.passby_plan.time_segments`.  With
+    the time segments of :func:`urva_exudyn.passby_plan.time_segments` (a
+    coarse step ``"auto"`` chosen first,
+    :func:`urva_exudyn.passby_plan.auto_coarse_time_step`).  With
     ``simulation.track_window_m`` set, the track travels with the vehicle
     (:func:`urva_exudyn.passby_plan.window_chunks`): the record is solved in
     chunks, each on the sleepers from ``track_window_m`` behind the trailing
-    wheel to ``track_window_m`` beyond the leading one, the state handed over
-    from chunk to chunk; a sleeper leaves the window only when its dynamic
+    wheel to ``track_window_m`` beyond the leading one (and
+    ``track_window_impact_m`` around a wheel in an impact), the state handed
+    over from chunk to chunk; a sleeper leaves the window only when its dynamic
     ballast force has decayed below ``track_retire_load_fraction`` of the
     smallest static wheel load, and the sleepers outside the window are at the
     unloaded static state of the full track (their force histories are kept
@@ -354,6 +360,10 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     """
     import exudyn as exu
     settings = settings or scenario.simulation
+    auto = None
+    if settings.coarse_time_step_s == AUTO:
+        _, auto = auto_coarse_time_step(settings, scenario.track, scenario.soil_model.frequency_max_hz)
+        settings = resolve_coarse_time_step(settings, scenario.track, scenario.soil_model.frequency_max_hz)
     geometry, vehicle, localised, phases = plan_of_scenario(scenario, settings, profile, wheel_geometry)
     full_track = geometry.track
     wheel_x = [geometry.x_reference_start_m + b.x_m for b in vehicle.contact_bodies]
@@ -362,7 +372,7 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                               localised=localised, contact=SimpleNamespace(
                                   wheels=[SimpleNamespace(x_start_m=x) for x in wheel_x]))   # what time_segments reads
     fine = [(t0, t1) for t0, t1, h in time_segments(planned) if h <= settings.time_step_s * (1 + 1e-9)]
-    chunks = window_chunks(geometry, wheel_x, speed, settings, fine)
+    chunks = window_chunks(geometry, wheel_x, speed, settings, fine, wheel_impacts(planned))
     windowed = chunks is not None
     unloaded = _unloaded_track_state(full_track) if windowed else None
     first_window = None if not windowed else (chunks[0].track, chunks[0].start_s, chunks[0].end_s,
@@ -413,7 +423,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         if isinstance(cause, InputError):
             raise cause from None
         if h > settings.time_step_s:
-            step = (f"there the step was simulation.coarse_time_step_s = {h:g} s: set a smaller one "
+            chosen = " (chosen by \"auto\")" if auto is not None else ""
+            step = (f"there the step was simulation.coarse_time_step_s = {h:g} s{chosen}: set a smaller one "
                     "(0: the fine step throughout)")
         else:
             step = f"there the step was simulation.time_step_s = {h:g} s: set a smaller one"
@@ -463,6 +474,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
     info = {"contact_calls": recording.contact_calls, "steps": sum(segment_steps(seg) for seg in segments),
             "segments": [list(seg) for seg in segments], "sleepers": len(track.supports),
             "coordinates": recording.coordinates, **track_model_note(track, settings)}
+    if auto is not None:
+        info["coarse_time_step_auto"] = auto
     if windowed:
         info["track_window"] = {"track_window_m": settings.track_window_m, "chunks": len(chunks),
                                 "largest_window_sleepers": max(len(ch.track.supports) for ch in chunks),

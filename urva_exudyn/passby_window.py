@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .passby_plan import PassByGeometry, PassBySettings
+from .passby_plan import PassByGeometry, PassBySettings, resolved_coarse_step
 from .track_data import Track
 
 __all__ = ["WindowChunk", "window_chunks", "window_track", "window_end_loads", "unloaded_sleeper", "chunk_segments"]
@@ -40,8 +40,8 @@ class WindowChunk:
 
 
 def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_m_s: float,
-                  settings: PassBySettings, fine_intervals_s: list[tuple[float, float]] = ()
-                  ) -> list[WindowChunk] | None:
+                  settings: PassBySettings, fine_intervals_s: list[tuple[float, float]] = (),
+                  impacts: list[tuple[float, float, float]] | None = ()) -> list[WindowChunk] | None:
     """Cut a pass-by into chunks solved on a track window that travels with the vehicle.
 
     In each chunk the wheels travel half the window length
@@ -52,6 +52,17 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
     outside the fine-step intervals no longer than a chunk (an impact is
     never split: a boundary that would fall inside one moves to its end).
 
+    While a wheel is in an impact (``impacts``), the chunk's track reaches
+    ``settings.track_window_impact_m`` = R behind and beyond that wheel as
+    well: a cut end of the rail reflects the bending waves of the impact, and
+    closer than about 14 m they come back to the wheel.  Measured on the
+    whole tram at 8.3 m/s over the 1 mm step, the leading tyre's acceleration
+    peak against a rail 18 m longer ahead: +1.9 % with the rail's end 6.1 m
+    beyond the step, +2.4 % at 6.8 m, +0.34 % at 9.0 m, -0.34 % at 11.2 m,
+    -0.10 % at 12.6 m, -0.010 % at 14.0 m, +0.004 % at 16.2 m.  The front of
+    the window never moves back (the sleepers ahead that an impact reached
+    stay until the window passes them).
+
     Parameters
     ----------
     geometry : PassByGeometry
@@ -61,9 +72,13 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
     speed_m_s : float
         Vehicle speed, in m/s.
     settings : PassBySettings
-        ``track_window_m``, ``end_margin_m``, the time steps.
+        ``track_window_m``, ``end_margin_m``, the time steps (the coarse one
+        resolved, :func:`urva_exudyn.passby_plan.resolve_coarse_time_step`).
     fine_intervals_s : list of tuple
         (start, end) in s of the fine-step segments (:func:`time_segments`).
+    impacts : list of tuple or None
+        (wheel's x at t = 0 in m, start in s, end in s) of each wheel's impact
+        (:func:`urva_exudyn.passby_plan.wheel_impacts`; None or empty: none).
 
     Returns
     -------
@@ -86,13 +101,14 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
                          field="simulation.track_window_m", value=w)
     reach = max(w, settings.end_margin_m)
     trail, lead = min(wheel_x_start_m), max(wheel_x_start_m)
-    coarse = settings.coarse_time_step_s
+    coarse = resolved_coarse_step(settings)
     ratio = max(1, int(round(coarse / settings.time_step_s))) if coarse else 1
     grid = ratio * settings.time_step_s
     end = math.ceil(geometry.end_time_s / settings.time_step_s - 1e-9) * settings.time_step_s
     travel_s = max(0.5 * w, track.nominal_spacing_m) / speed_m_s
     step_s = max(grid, round(travel_s / grid) * grid)
-    chunks, t = [], 0.0
+    impact_reach = max(settings.track_window_impact_m, reach)
+    chunks, t, front = [], 0.0, -math.inf
     while t < end - 1e-12:
         t1 = min(t + step_s, end)
         if end - t1 < 0.5 * step_s:
@@ -100,8 +116,13 @@ def window_chunks(geometry: PassByGeometry, wheel_x_start_m: list[float], speed_
         for lo, hi in fine_intervals_s:
             if hi - lo <= step_s and lo + 1e-12 < t1 < hi - 1e-12:
                 t1 = min(hi, end)
-        part = window_track(track, trail + speed_m_s * t - reach, lead + speed_m_s * t1 + reach)
-        chunks.append(WindowChunk(t, t1, part))
+        x_from, x_to = trail + speed_m_s * t - reach, lead + speed_m_s * t1 + reach
+        for x0, lo, hi in impacts or ():
+            if lo < t1 - 1e-12 and hi > t + 1e-12:
+                x_from = min(x_from, x0 + speed_m_s * max(lo, t) - impact_reach)
+                x_to = max(x_to, x0 + speed_m_s * min(hi, t1) + impact_reach)
+        front = x_to = max(x_to, front)
+        chunks.append(WindowChunk(t, t1, window_track(track, x_from, x_to)))
         t = t1
     if len(chunks) == 1 or all(len(c.track.supports) == len(track.supports) for c in chunks):
         return None
