@@ -53,12 +53,47 @@ threshold, the same rule applied to the gap the winner leaves, and is not
 vetoed.  ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
 ``combination``.
 
-Uncertainty of the winner's parameters: covariance
-``s^2 (J^T J)^-1`` from a forward-difference Jacobian of the residual vector
-at the result, ``s^2 = |r|^2 / (m_eff - n)`` with ``m_eff = (sum w)^2 / sum w^2``
-the effective number of cells (cells taken as independent, so it is rather
-an underestimate); the standard deviations are mapped back from unit
-coordinates.
+Uncertainty of the winner's parameters (:func:`parameter_uncertainty`): a
+forward-difference Jacobian ``J`` of the residual vector ``r`` at the result
+(one model evaluation per continuous parameter) and two covariances in unit
+coordinates (log for log parameters), mapped back to the parameters' units:
+
+* independent cells (:func:`independent_covariance`):
+  ``s^2 (J^T J)^-1``, ``s^2 = |r|^2 / (m_eff - n)`` with
+  ``m_eff = (sum w)^2 / sum w^2`` the effective number of cells.  Right when
+  the residual is white noise; far too small when it is model-form error
+  (base parameters a few % off, another soil model), which is smooth across
+  the bands and windows of a sensor, so that the cells of one sensor in one
+  run err together (a blind trial in the model-form-error mode had 1 of 3
+  true values within +-2 of these standard deviations);
+* cluster-robust (:func:`cluster_covariance`): the sandwich
+  ``(J^T J)^-1 (G / (G - 1) sum_g J_g^T r_g r_g^T J_g) (J^T J)^-1`` over the
+  G clusters (one per sensor per fitted run, the blocks in which the
+  residual is correlated), with the clusters taken as independent of one
+  another but any correlation allowed within one.  It measures how much the
+  sensors and runs disagree about the parameters.
+
+The standard deviation reported is the larger of the independent-cells one
+and ``t_{G-1} / 2`` times the cluster-robust one (:func:`calibrated_std`),
+where ``t_{G-1}`` is the quantile of Student's t with G - 1 degrees of
+freedom at the normal's +-2 (97.7 %): with few clusters the sandwich's own
+spread is large (it rests on G scores), and the factor (7.0 for G = 2, 2.26
+for 3, 1.32 for 6, 1.13 for 12) makes +-2 reported standard deviations the
+t interval that holds the truth 95 % of the time when the clusters are
+independent.  The maximum keeps the estimate at least today's independent
+one, which is right for white noise and a floor when the G scores happen to
+agree.  On a synthetic problem shaped like the diagnosis (``tests/test_fit_uncertainty.py``)
++-2 of these cover the truth for about 93 % of draws with 3 to 12 clusters
+(the independent-cells ones for about 30 %, the plain sandwich for 73 % with
+3 clusters, 86 % with 6, 90 % with 12).  Limits: the clusters must be
+independent; an error shared by all sensors and runs alike (one that moves
+every cluster's optimum the same way) does not show in their disagreement
+and is not counted; with one cluster (one sensor, one run) nothing can be
+said about the correlation and the independent-cells estimate is reported.
+Effects that estimate their parameters themselves report their own
+(:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`:
+``rail_roughness``'s from its likelihood's curvature, whose Gaussian model of
+the roughness already holds the correlation along the rail).
 """
 from __future__ import annotations
 
@@ -68,6 +103,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import norm as normal
+from scipy.stats import t as student_t
 
 from ..errors import SolverError
 from ..processes import TaskFailed
@@ -78,7 +115,8 @@ from .gap import balanced_gap, noise_gap_db, residual_vector, scalar_gap, sensor
 
 __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_DB", "VETO_MIN_DB",
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
-           "EffectFit", "fit_effect", "parameter_uncertainty", "Ranking", "Combination", "threshold_db",
+           "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
+           "cluster_covariance", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db",
            "vetoed", "decide", "rank_effects", "forward_selection"]
 
 MIN_REDUCTION_DB = 0.5
@@ -344,10 +382,165 @@ def vetoed(fit: EffectFit) -> str:
     return ", ".join(worse)
 
 
+def independent_covariance(jacobian: np.ndarray, residual: np.ndarray, effective_cells: float) -> np.ndarray:
+    """Covariance of least-squares parameters with the cells taken as independent: ``s^2 (J^T J)^-1``.
+
+    ``s^2 = |r|^2 / max(m_eff - n, 1)`` (module docstring).
+
+    Parameters
+    ----------
+    jacobian : numpy.ndarray
+        ``J``, shape (m, n): d residual / d parameter at the result.
+    residual : numpy.ndarray
+        ``r``, shape (m,), at the result.
+    effective_cells : float
+        ``m_eff``, the effective number of independent cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        The covariance, shape (n, n).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``J^T J`` is singular.
+    """
+    jac, r = np.asarray(jacobian, dtype=float), np.asarray(residual, dtype=float)
+    s2 = float(r @ r) / max(float(effective_cells) - jac.shape[1], 1.0)
+    return s2 * np.linalg.inv(jac.T @ jac)
+
+
+def cluster_covariance(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndarray) -> tuple[np.ndarray, int]:
+    """Cluster-robust (sandwich) covariance of least-squares parameters, bias-reduced (CR2).
+
+    ``(J^T J)^-1 (sum_g J_g^T u_g u_g^T J_g) (J^T J)^-1`` over the clusters g (the rows with one label), with
+    ``u_g = (I - H_gg)^(-1/2) r_g`` and ``H_gg = J_g (J^T J)^-1 J_g^T`` the cluster's leverage: the fitted
+    residual of a cluster is smaller than its error, by as much as the cluster pulls the fit towards
+    itself, and this undoes it (exactly for independent, equal-variance errors; the plain
+    ``G / (G - 1)`` factor does it only on average, and too little where a few clusters carry the fit).
+    Rows whose residual and Jacobian are zero (cells of no weight) count in no cluster.
+
+    Parameters
+    ----------
+    jacobian : numpy.ndarray
+        ``J``, shape (m, n).
+    residual : numpy.ndarray
+        ``r``, shape (m,).
+    clusters : numpy.ndarray
+        Integer cluster label of each row, shape (m,).
+
+    Returns
+    -------
+    (numpy.ndarray, int)
+        The covariance, shape (n, n), and the number G of clusters (the covariance is NaN when G < 2).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``J^T J`` is singular.
+    """
+    jac, r = np.asarray(jacobian, dtype=float), np.asarray(residual, dtype=float)
+    labels = np.asarray(clusters)
+    bread = np.linalg.inv(jac.T @ jac)
+    live = (r != 0.0) | np.any(jac != 0.0, axis=1)
+    names = np.unique(labels[live])
+    if names.size < 2:
+        return np.full_like(bread, np.nan), int(names.size)
+    root = np.linalg.cholesky(bread)              # H_gg = (J_g L)(J_g L)^T with bread = L L^T
+    scores = np.zeros((names.size, jac.shape[1]))
+    for k, name in enumerate(names):
+        rows = live & (labels == name)
+        jg, rg = jac[rows], r[rows]
+        u, sv, _ = np.linalg.svd(jg @ root, full_matrices=False)
+        scale = 1.0 / np.sqrt(np.clip(1.0 - sv * sv, 1e-6, None)) - 1.0
+        scores[k] = jg.T @ (rg + u @ (scale * (u.T @ rg)))
+    return bread @ (scores.T @ scores) @ bread, int(names.size)
+
+
+def calibrated_std(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndarray,
+                   effective_cells: float) -> np.ndarray:
+    """Standard deviations of least-squares parameters for residuals correlated within clusters (module docstring).
+
+    ``max(sd_independent, t_{G-1}(0.977) / 2 sd_cluster)`` per parameter, from :func:`independent_covariance`
+    and :func:`cluster_covariance`; the independent one alone when there are fewer than two clusters.
+
+    Parameters
+    ----------
+    jacobian : numpy.ndarray
+        ``J``, shape (m, n).
+    residual : numpy.ndarray
+        ``r``, shape (m,).
+    clusters : numpy.ndarray
+        Integer cluster label of each row, shape (m,).
+    effective_cells : float
+        ``m_eff``, the effective number of independent cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        The standard deviations, shape (n,), in the Jacobian's parameter coordinates (inf where ``J^T J``
+        is singular).
+    """
+    jac = np.asarray(jacobian, dtype=float)
+    try:
+        naive = np.sqrt(np.clip(np.diag(independent_covariance(jac, residual, effective_cells)), 0.0, None))
+        robust, g = cluster_covariance(jac, residual, clusters)
+    except np.linalg.LinAlgError:
+        return np.full(jac.shape[1], math.inf)
+    if g < 2:
+        return naive
+    factor = float(student_t.ppf(normal.cdf(2.0), g - 1)) / 2.0
+    return np.maximum(naive, factor * np.sqrt(np.clip(np.diag(robust), 0.0, None)))
+
+
+def residual_clusters(gaps: Sequence) -> np.ndarray:
+    """Cluster label of each entry of :func:`~urva_exudyn.diagnosis.gap.residual_vector`: one per channel per run.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells, in the order of the residual vector.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer labels, 0 for the first run's first channel, counting on over channels and runs.
+    """
+    labels, offset = [], 0
+    for g in gaps:
+        channel = np.arange(g.weight.shape[0])[:, None, None] + offset
+        labels.append(np.broadcast_to(channel, g.weight.shape).ravel())
+        offset += g.weight.shape[0]
+    return np.concatenate(labels) if labels else np.zeros(0, dtype=int)
+
+
+def _jacobian(ev: Evaluator, effect: Effect, values: Mapping[str, float], fit_runs: Sequence[int], free):
+    """(J in unit coordinates, r, cluster labels, m_eff) at ``values`` on the fitted runs."""
+    gaps = ev.gaps(effect, values, fit_runs)
+    r0 = residual_vector(gaps)
+    jac = np.empty((r0.size, len(free)))
+    for k, p in enumerate(free):
+        u = p.to_unit(values[p.name])
+        h = DIFF_STEP if u + DIFF_STEP <= 1.0 else -DIFF_STEP
+        v = dict(values)
+        v[p.name] = p.from_unit(u + h)
+        jac[:, k] = (residual_vector(ev.gaps(effect, v, fit_runs)) - r0) / h
+    w = np.concatenate([g.weight.ravel() for g in gaps])
+    m_eff = float(w.sum() ** 2 / max(np.sum(w * w), 1e-300))
+    return jac, r0, residual_clusters(gaps), m_eff
+
+
 def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, float],
                           fit_runs: Sequence[int]) -> dict[str, float]:
-    """Standard deviations of the continuous parameters from the Jacobian (module docstring), or the
-    effect's own (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`) where it estimates them.
+    """Standard deviations of the continuous parameters, calibrated for residuals correlated within each
+    sensor of each run (:func:`calibrated_std`, module docstring), or the effect's own
+    (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`) where it estimates them.
+
+    The Jacobian takes one model evaluation per continuous parameter (forward differences of step
+    ``DIFF_STEP`` in unit coordinates).  The clusters are the (run, sensor) blocks of the residual
+    (:func:`residual_clusters`): with G of them, +-2 reported standard deviations hold the truth about
+    95 % of the time when the clusters err independently; an error common to all of them is not seen.
 
     Parameters
     ----------
@@ -371,24 +564,9 @@ def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, fl
     free = [p for p in effect.parameters if not p.integer]
     if not free:
         return {}
-    gaps = ev.gaps(effect, values, fit_runs)
-    r0 = residual_vector(gaps)
-    jac = np.empty((r0.size, len(free)))
-    for k, p in enumerate(free):
-        u = p.to_unit(values[p.name])
-        h = DIFF_STEP if u + DIFF_STEP <= 1.0 else -DIFF_STEP
-        v = dict(values)
-        v[p.name] = p.from_unit(u + h)
-        jac[:, k] = (residual_vector(ev.gaps(effect, v, fit_runs)) - r0) / h
-    w = np.concatenate([g.weight.ravel() for g in gaps])
-    m_eff = float(w.sum() ** 2 / max(np.sum(w * w), 1e-300))
-    dof = max(m_eff - len(free), 1.0)
-    s2 = float(r0 @ r0) / dof
-    try:
-        cov = s2 * np.linalg.inv(jac.T @ jac)
-    except np.linalg.LinAlgError:
-        return {p.name: math.inf for p in free}
-    return {p.name: float(math.sqrt(max(cov[k, k], 0.0)) * p.dvalue_du(values[p.name]))
+    jac, r0, clusters, m_eff = _jacobian(ev, effect, values, fit_runs, free)
+    std = calibrated_std(jac, r0, clusters, m_eff)
+    return {p.name: float(std[k] * p.dvalue_du(values[p.name])) if math.isfinite(std[k]) else math.inf
             for k, p in enumerate(free)}
 
 
