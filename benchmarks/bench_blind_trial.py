@@ -10,7 +10,12 @@ vehicle, 1-2 % noise, drift on the ground channels, 4096 Hz, 1 us time
 stamps); ``--mode inverse --no-realistic`` gives the inverse-crime trial.
 Prints one row per case, then the top-1 accuracy, the median held-out
 reduction and the uncertainty coverage (true value within +-2 reported
-standard deviations, over the parameters of correctly named effects).
+standard deviations, over the parameters of correctly named effects), for the
+standard deviations the diagnosis reports
+(:func:`~urva_exudyn.diagnosis.fit.calibrated_std`) and, from the same
+Jacobian, for the independent-cells ones they replaced; each row gives how far
+each true value lies from the fitted one, in reported (independent-cells)
+standard deviations.
 Exits 1 when fewer than 16 of 18 are named right or the median reduction is
 below 0.6 (the targets for the full trial).
 
@@ -20,12 +25,49 @@ below 0.6 (the targets for the full trial).
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 import sys
 import tempfile
 import time
 
+import numpy as np
+
+from urva_exudyn.diagnosis import fit as fitting
 from urva_exudyn.diagnosis.blind import DRAW, MODES, TRIAL_OVERRIDES, TrialResult, blind_trial
 from urva_exudyn.scenario import load_scenario
+
+#: the independent-cells standard deviations of each parameter_uncertainty call, (effect name, {name: std})
+FORMER: list = []
+_calibrated = fitting.parameter_uncertainty
+
+
+def _recording_uncertainty(ev, effect, values, fit_runs):
+    """The diagnosis's parameter_uncertainty, recording the independent-cells std from the same Jacobian."""
+    own = effect.own_uncertainty(values)
+    free = [p for p in effect.parameters if not p.integer]
+    if own is not None or not free:
+        FORMER.append((effect.name, dict(own or {})))
+        return _calibrated(ev, effect, values, fit_runs)
+    jac, r, clusters, m_eff = fitting._jacobian(ev, effect, values, fit_runs, free)
+    new = fitting.calibrated_std(jac, r, clusters, m_eff)
+    try:
+        old = np.sqrt(np.clip(np.diag(fitting.independent_covariance(jac, r, m_eff)), 0.0, None))
+    except np.linalg.LinAlgError:
+        old = np.full(len(free), math.inf)
+    scale = {p.name: p.dvalue_du(values[p.name]) for p in free}
+    FORMER.append((effect.name, {p.name: float(old[k] * scale[p.name]) for k, p in enumerate(free)}))
+    return {p.name: float(new[k] * scale[p.name]) for k, p in enumerate(free)}
+
+
+def _distances(case) -> str:
+    """How far each true value lies from the fitted one, in reported standard deviations."""
+    out = []
+    for k, v in (case.truth_parameters or {}).items():
+        std = (case.parameters_std or {}).get(k)
+        if case.correct and k in case.parameters and std is not None and math.isfinite(std) and std > 0:
+            out.append(f"{k} {abs(float(case.parameters[k]) - float(v)) / std:.1f}")
+    return ", ".join(out) or "-"
 
 
 def main() -> int:
@@ -41,29 +83,40 @@ def main() -> int:
     scenario = load_scenario(None, TRIAL_OVERRIDES)
     print(f"mode {args.mode}, {'short' if args.no_realistic else 'realistic'} records, seed {args.seed}, "
           f"catalogue: {' '.join(args.catalogue or ['all'])}")
-    print("| truth | diagnosed | combination | held-out gap before (dB) | after (dB) | reduction | wall s |")
-    print("| --- | --- | --- | ---: | ---: | ---: | ---: |")
-    cases = []
+    print("| truth | diagnosed | combination | held-out gap before (dB) | after (dB) | reduction | "
+          "true value off, in std (independent-cells std) | wall s |")
+    print("| --- | --- | --- | ---: | ---: | ---: | --- | ---: |")
+    fitting.parameter_uncertainty = _recording_uncertainty
+    cases, former_cases = [], []
     for k, effect in enumerate(args.effects):
         for j in range(args.per_effect):
             started = time.perf_counter()
+            FORMER.clear()
             with tempfile.TemporaryDirectory() as tmp:
                 result = blind_trial(scenario, tmp, effects=[effect], seed=args.seed + 100 * j + k,
                                      mode=args.mode, realistic=not args.no_realistic,
                                      diagnose_options={"effects": args.catalogue} if args.catalogue else None)
             case = result.cases[0]
             cases.append(case)
+            # the winner's std is the first one the diagnosis computes (the forward selection's come after)
+            former = FORMER[0][1] if FORMER and FORMER[0][0] == case.diagnosed else {}
+            former_cases.append(dataclasses.replace(case, parameters_std=former))
             print(f"| {effect} | {case.diagnosed} | {' + '.join(case.combination) or '-'} | "
                   f"{case.heldout_gap_before:.2f} | {case.heldout_gap_after:.2f} | {case.heldout_reduction:.2f} | "
+                  f"{_distances(case)} ({_distances(former_cases[-1])}) | "
                   f"{time.perf_counter() - started:.0f} |", flush=True)
+    fitting.parameter_uncertainty = _calibrated
     trial = TrialResult(tuple(cases), tuple(args.effects), {})
     inside, total = trial.coverage
+    before, before_total = TrialResult(tuple(former_cases), tuple(args.effects), {}).coverage
     named = sum(c.correct for c in cases)
     print()
     print(f"named right: {named} of {len(cases)} ({100 * trial.accuracy:.0f} %)")
     print(f"median held-out reduction (cases with an effect): {trial.median_reduction:.2f}")
     print(f"coverage: true value within +-2 sd for {inside} of {total} parameters of correctly named effects"
           + (f" ({100 * inside / total:.0f} %)" if total else ""))
+    print(f"coverage with the independent-cells sd (the former estimate, same Jacobian): {before} of "
+          f"{before_total}" + (f" ({100 * before / before_total:.0f} %)" if before_total else ""))
     full = len(cases) >= 18
     ok = trial.accuracy >= 16 / 18 and trial.median_reduction >= 0.6
     print("targets (16 of 18, median >= 0.6): " + ("met" if ok else "NOT met") + ("" if full else " (subset)"))

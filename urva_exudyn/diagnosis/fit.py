@@ -67,11 +67,14 @@ coordinates (log for log parameters), mapped back to the parameters' units:
   run err together (a blind trial in the model-form-error mode had 1 of 3
   true values within +-2 of these standard deviations);
 * cluster-robust (:func:`cluster_covariance`): the sandwich
-  ``(J^T J)^-1 (G / (G - 1) sum_g J_g^T r_g r_g^T J_g) (J^T J)^-1`` over the
-  G clusters (one per sensor per fitted run, the blocks in which the
-  residual is correlated), with the clusters taken as independent of one
-  another but any correlation allowed within one.  It measures how much the
-  sensors and runs disagree about the parameters.
+  ``(J^T J)^-1 (sum_g J_g^T u_g u_g^T J_g) (J^T J)^-1`` over the G clusters
+  (one per sensor per fitted run, the blocks in which the residual is
+  correlated), with the clusters taken as independent of one another but any
+  correlation allowed within one, and each cluster's residual ``r_g``
+  corrected for its leverage, ``u_g = (I - H_gg)^(-1/2) r_g`` (the
+  bias-reduced "CR2" form; the plain ``G / (G - 1)`` factor corrects only on
+  average, and too little where a few clusters carry the fit).  It measures
+  how much the sensors and runs disagree about the parameters.
 
 The standard deviation reported is the larger of the independent-cells one
 and ``t_{G-1} / 2`` times the cluster-robust one (:func:`calibrated_std`),
@@ -79,21 +82,39 @@ where ``t_{G-1}`` is the quantile of Student's t with G - 1 degrees of
 freedom at the normal's +-2 (97.7 %): with few clusters the sandwich's own
 spread is large (it rests on G scores), and the factor (7.0 for G = 2, 2.26
 for 3, 1.32 for 6, 1.13 for 12) makes +-2 reported standard deviations the
-t interval that holds the truth 95 % of the time when the clusters are
-independent.  The maximum keeps the estimate at least today's independent
-one, which is right for white noise and a floor when the G scores happen to
-agree.  On a synthetic problem shaped like the diagnosis (``tests/test_fit_uncertainty.py``)
-+-2 of these cover the truth for about 93 % of draws with 3 to 12 clusters
-(the independent-cells ones for about 30 %, the plain sandwich for 73 % with
-3 clusters, 86 % with 6, 90 % with 12).  Limits: the clusters must be
-independent; an error shared by all sensors and runs alike (one that moves
-every cluster's optimum the same way) does not show in their disagreement
-and is not counted; with one cluster (one sensor, one run) nothing can be
-said about the correlation and the independent-cells estimate is reported.
+t interval, which holds the truth about 95 % of the time when the clusters
+err independently.  The maximum keeps every standard deviation at least the
+independent-cells one: that one is right for white noise, and a floor for
+when the G cluster scores happen to agree (the sandwich alone is then too
+small).  No pass-by is added: the Jacobian is the one the independent-cells
+estimate needed.
+
+On a synthetic weighted least-squares problem shaped like the diagnosis
+(``tests/test_fit_uncertainty.py``: blocks of 5 windows x 15 bands, errors
+smooth across the bands of a block plus white noise, 500 draws), +-2 of these
+standard deviations hold the truth for 92 % of the parameters with 3
+clusters, 94 % with 6 and 12 (the independent-cells ones for 39 %, 50 % and
+54 %, the plain ``G / (G - 1)`` sandwich without the t factor for 64 %, 87 %
+and 90 %); on white noise alone for 99 % (the independent-cells ones 98 %).
+The diagnosis has few clusters: two fitted runs with three sensors make 6;
+one fitted run with two ground sensors only 2, where the factor is 7 and the
+interval says little.  Limits: the clusters must err independently; an
+error shared by all sensors and runs alike (one that moves every cluster's
+optimum the same way, e.g. a soil model a few % too stiff seen at every
+sensor) does not show in their disagreement and is not counted; with
+clusters of very unequal leverage the t(G - 1) interval still under-covers
+somewhat (down to 91 % over a few other random designs of that problem, 3
+and 6 clusters); with one cluster (one sensor, one run) nothing can be said about the correlation and the
+independent-cells estimate is reported, too small on model-form error.
 Effects that estimate their parameters themselves report their own
-(:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`:
-``rail_roughness``'s from its likelihood's curvature, whose Gaussian model of
-the roughness already holds the correlation along the rail).
+(:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`):
+``rail_roughness``'s come from the curvature of its marginal likelihood, whose
+Gaussian model of the profile holds the correlation that the roughness
+itself makes along the rail but, like the independent-cells estimate, not a
+model-form error (e.g. a vehicle transfer a few % off); they are not
+corrected here, since that likelihood couples all channels through the one
+profile and has no per-cluster terms to form a sandwich from, and their
+coverage on such data has not been measured.
 """
 from __future__ import annotations
 
