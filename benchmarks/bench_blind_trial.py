@@ -30,6 +30,7 @@ import math
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -47,16 +48,19 @@ def _recording_uncertainty(ev, effect, values, fit_runs):
     own = effect.own_uncertainty(values)
     free = [p for p in effect.parameters if not p.integer]
     if own is not None or not free:
-        FORMER.append((effect.name, dict(own or {})))
+        FORMER.append((effect.name, dict(own or {}), None))
         return _calibrated(ev, effect, values, fit_runs)
-    jac, r, clusters, m_eff = fitting._jacobian(ev, effect, values, fit_runs, free)
-    new = fitting.calibrated_std(jac, r, clusters, m_eff)
+    jac, r, clusters, m_eff, bands = fitting._jacobian(ev, effect, values, fit_runs, free)
+    new = fitting.calibrated_std(jac, r, clusters, m_eff, bands)
     try:
         old = np.sqrt(np.clip(np.diag(fitting.independent_covariance(jac, r, m_eff)), 0.0, None))
     except np.linalg.LinAlgError:
         old = np.full(len(free), math.inf)
     scale = {p.name: p.dvalue_du(values[p.name]) for p in free}
-    FORMER.append((effect.name, {p.name: float(old[k] * scale[p.name]) for k, p in enumerate(free)}))
+    FORMER.append((effect.name, {p.name: float(old[k] * scale[p.name]) for k, p in enumerate(free)},
+                   {"jacobian": jac, "residual": r, "clusters": clusters, "effective_cells": m_eff, "bands": bands,
+                    "names": [p.name for p in free], "values": [values[p.name] for p in free],
+                    "dvalue_du": [scale[p.name] for p in free]}))
     return {p.name: float(new[k] * scale[p.name]) for k, p in enumerate(free)}
 
 
@@ -77,6 +81,8 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--mode", choices=MODES, default="model_form_error")
     parser.add_argument("--no-realistic", action="store_true")
+    parser.add_argument("--save", default=None,
+                        help="folder: write each winner's Jacobian, residual and clusters (npz) for other estimates")
     parser.add_argument("--catalogue", nargs="+", default=None,
                         help="effects the diagnosis fits (default: all; a subset is faster, and says less)")
     args = parser.parse_args()
@@ -100,6 +106,11 @@ def main() -> int:
             cases.append(case)
             # the winner's std is the first one the diagnosis computes (the forward selection's come after)
             former = FORMER[0][1] if FORMER and FORMER[0][0] == case.diagnosed else {}
+            if args.save and FORMER and FORMER[0][0] == case.diagnosed and FORMER[0][2] is not None:
+                Path(args.save).mkdir(parents=True, exist_ok=True)
+                truth = [float(case.truth_parameters.get(n, math.nan)) for n in FORMER[0][2]["names"]]
+                np.savez(Path(args.save) / f"{effect}_seed{args.seed + 100 * j + k}.npz", truth=truth,
+                         **FORMER[0][2])
             former_cases.append(dataclasses.replace(case, parameters_std=former))
             print(f"| {effect} | {case.diagnosed} | {' + '.join(case.combination) or '-'} | "
                   f"{case.heldout_gap_before:.2f} | {case.heldout_gap_after:.2f} | {case.heldout_reduction:.2f} | "

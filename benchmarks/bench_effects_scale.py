@@ -99,8 +99,8 @@ def fit_with_both_std(folder, scenario, name):
     free = [p for p in prepared.parameters if not p.integer]
     if own is not None or not free:
         return fit, dict(own or {}), dict(own or {})
-    jac, r, clusters, m_eff = fitting._jacobian(ev, prepared, fit.parameters, fit_runs, free)
-    new = fitting.calibrated_std(jac, r, clusters, m_eff)
+    jac, r, clusters, m_eff, bands = fitting._jacobian(ev, prepared, fit.parameters, fit_runs, free)
+    new = fitting.calibrated_std(jac, r, clusters, m_eff, bands)
     try:
         old = np.sqrt(np.clip(np.diag(fitting.independent_covariance(jac, r, m_eff)), 0.0, None))
     except np.linalg.LinAlgError:

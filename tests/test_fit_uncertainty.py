@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from urva_exudyn.diagnosis.fit import (calibrated_std, cluster_covariance, independent_covariance,
-                                       parameter_uncertainty, residual_clusters)
+from urva_exudyn.diagnosis.fit import (band_effective_cells, calibrated_std, cluster_covariance,
+                                       independent_covariance, parameter_uncertainty, residual_clusters)
 from urva_exudyn.diagnosis.gap import RunGap, Window, residual_vector
 from urva_exudyn.diagnosis.model import Parameter
 from urva_exudyn.metrics import third_octave_bands
@@ -37,6 +37,18 @@ def test_cluster_covariance_is_the_sandwich_written_out():
     # one cluster: nothing is known about the correlation, the independent-cells estimate is reported
     naive = np.sqrt(np.diag(independent_covariance(jac[:10], r[:10], 10.0)))
     np.testing.assert_allclose(calibrated_std(jac[:10], r[:10], labels[:10], 10.0), naive)
+
+
+def test_band_effective_cells_of_a_first_order_autoregression():
+    rng = np.random.default_rng(2)
+    rho, rows, bands = 0.8, 4000, 16
+    x = np.empty((rows, bands))
+    x[:, 0] = rng.standard_normal(rows)
+    for k in range(1, bands):
+        x[:, k] = rho * x[:, k - 1] + np.sqrt(1 - rho * rho) * rng.standard_normal(rows)
+    assert band_effective_cells(x.ravel(), bands, 1000.0) == pytest.approx(1000.0 * 0.2 / 1.8, rel=0.05)
+    assert band_effective_cells(rng.standard_normal(rows * bands), bands, 1000.0) == pytest.approx(1000.0, rel=0.05)
+    assert band_effective_cells(np.ones(4 * bands), bands, 1000.0) == 0.0      # one value repeated: no information
 
 
 def _run_gap(name, channels, gap_db, weight):
@@ -101,7 +113,7 @@ def _coverage(clusters, correlated, white, draws, seed):
     for k in range(draws):
         naive = np.sqrt(np.diag(independent_covariance(jac, residual[k], m_eff)))
         plain = plains[k]
-        new = calibrated_std(jac, residual[k], labels, m_eff)
+        new = calibrated_std(jac, residual[k], labels, m_eff, BANDS)
         assert np.all(new >= naive * (1 - 1e-12))  # never below the independent-cells estimate
         for key, sd in (("independent", naive), ("plain sandwich", plain), ("calibrated", new)):
             inside[key] += int(np.sum(np.abs(theta[k]) <= 2.0 * sd))
@@ -148,7 +160,7 @@ def test_parameter_uncertainty_calls_the_calibrated_std_on_the_fit_s_jacobian():
                     for k in range(2)], axis=1)
     w = np.concatenate([x.ravel() for x in weights])
     expected = calibrated_std(jac, residual_vector(g), np.repeat(np.arange(6), 4 * bands),
-                              w.sum() ** 2 / np.sum(w * w))
+                              w.sum() ** 2 / np.sum(w * w), bands)
     for k, p in enumerate(params):
         assert std[p.name] == pytest.approx(expected[k] * p.dvalue_du(values[p.name]), rel=1e-6)
     naive = np.sqrt(np.diag(independent_covariance(jac, residual_vector(g), w.sum() ** 2 / np.sum(w * w))))

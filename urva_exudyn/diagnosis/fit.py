@@ -137,7 +137,7 @@ from .gap import balanced_gap, noise_gap_db, residual_vector, scalar_gap, sensor
 __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_DB", "VETO_MIN_DB",
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
            "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
-           "cluster_covariance", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db",
+           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db",
            "vetoed", "decide", "rank_effects", "forward_selection"]
 
 MIN_REDUCTION_DB = 0.5
@@ -479,12 +479,43 @@ def cluster_covariance(jacobian: np.ndarray, residual: np.ndarray, clusters: np.
     return bread @ (scores.T @ scores) @ bread, int(names.size)
 
 
-def calibrated_std(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndarray,
-                   effective_cells: float) -> np.ndarray:
-    """Standard deviations of least-squares parameters for residuals correlated within clusters (module docstring).
+def band_effective_cells(residual: np.ndarray, bands: int, effective_cells: float) -> float:
+    """The effective number of independent cells once the residual's correlation along the bands is counted.
 
-    ``max(sd_independent, t_{G-1}(0.977) / 2 sd_cluster)`` per parameter, from :func:`independent_covariance`
-    and :func:`cluster_covariance`; the independent one alone when there are fewer than two clusters.
+    ``m_eff (1 - rho) / (1 + rho)``, the effective sample size of a first-order autoregressive series, with
+    ``rho`` (clipped to [0, 1]) the lag-one correlation of the residual between neighbouring bands of one
+    sensor, window and run, pooled over all of them.
+
+    Parameters
+    ----------
+    residual : numpy.ndarray
+        ``r``, shape (m,), laid out as :func:`~urva_exudyn.diagnosis.gap.residual_vector` (the bands the
+        fastest index).
+    bands : int
+        Number of bands per sensor and window.
+    effective_cells : float
+        ``m_eff`` of the cells taken as independent.
+
+    Returns
+    -------
+    float
+        The effective number of cells, at most ``effective_cells``.
+    """
+    rows = np.asarray(residual, dtype=float).reshape(-1, int(bands))
+    a, b = rows[:, :-1].ravel(), rows[:, 1:].ravel()
+    norm = math.sqrt(float(a @ a) * float(b @ b))
+    rho = min(max(float(a @ b) / norm, 0.0), 1.0) if norm > 0 else 0.0
+    return float(effective_cells) * (1.0 - rho) / (1.0 + rho)
+
+
+def calibrated_std(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndarray,
+                   effective_cells: float, bands: int | None = None) -> np.ndarray:
+    """Standard deviations of least-squares parameters for residuals correlated across cells (module docstring).
+
+    Per parameter the largest of: the independent-cells one (:func:`independent_covariance`) with
+    ``m_eff`` replaced by :func:`band_effective_cells` (when ``bands`` is given), and
+    ``t_{G-1}(0.977) / 2`` times the cluster-robust one (:func:`cluster_covariance`; left out with fewer
+    than two clusters).  Never below the independent-cells one with ``m_eff``.
 
     Parameters
     ----------
@@ -495,7 +526,10 @@ def calibrated_std(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndar
     clusters : numpy.ndarray
         Integer cluster label of each row, shape (m,).
     effective_cells : float
-        ``m_eff``, the effective number of independent cells.
+        ``m_eff``, the effective number of cells taken as independent.
+    bands : int, optional
+        Number of bands per sensor and window (the residual's fastest index); None: the correlation along
+        the bands is not estimated.
 
     Returns
     -------
@@ -504,15 +538,16 @@ def calibrated_std(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndar
         is singular).
     """
     jac = np.asarray(jacobian, dtype=float)
+    cells = effective_cells if bands is None else band_effective_cells(residual, bands, effective_cells)
     try:
-        naive = np.sqrt(np.clip(np.diag(independent_covariance(jac, residual, effective_cells)), 0.0, None))
+        smooth = np.sqrt(np.clip(np.diag(independent_covariance(jac, residual, cells)), 0.0, None))
         robust, g = cluster_covariance(jac, residual, clusters)
     except np.linalg.LinAlgError:
         return np.full(jac.shape[1], math.inf)
     if g < 2:
-        return naive
+        return smooth
     factor = float(student_t.ppf(normal.cdf(2.0), g - 1)) / 2.0
-    return np.maximum(naive, factor * np.sqrt(np.clip(np.diag(robust), 0.0, None)))
+    return np.maximum(smooth, factor * np.sqrt(np.clip(np.diag(robust), 0.0, None)))
 
 
 def residual_clusters(gaps: Sequence) -> np.ndarray:
@@ -537,7 +572,7 @@ def residual_clusters(gaps: Sequence) -> np.ndarray:
 
 
 def _jacobian(ev: Evaluator, effect: Effect, values: Mapping[str, float], fit_runs: Sequence[int], free):
-    """(J in unit coordinates, r, cluster labels, m_eff) at ``values`` on the fitted runs."""
+    """(J in unit coordinates, r, cluster labels, m_eff, bands per row) at ``values`` on the fitted runs."""
     gaps = ev.gaps(effect, values, fit_runs)
     r0 = residual_vector(gaps)
     jac = np.empty((r0.size, len(free)))
@@ -549,7 +584,7 @@ def _jacobian(ev: Evaluator, effect: Effect, values: Mapping[str, float], fit_ru
         jac[:, k] = (residual_vector(ev.gaps(effect, v, fit_runs)) - r0) / h
     w = np.concatenate([g.weight.ravel() for g in gaps])
     m_eff = float(w.sum() ** 2 / max(np.sum(w * w), 1e-300))
-    return jac, r0, residual_clusters(gaps), m_eff
+    return jac, r0, residual_clusters(gaps), m_eff, int(gaps[0].weight.shape[-1])
 
 
 def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, float],
@@ -585,8 +620,8 @@ def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, fl
     free = [p for p in effect.parameters if not p.integer]
     if not free:
         return {}
-    jac, r0, clusters, m_eff = _jacobian(ev, effect, values, fit_runs, free)
-    std = calibrated_std(jac, r0, clusters, m_eff)
+    jac, r0, clusters, m_eff, bands = _jacobian(ev, effect, values, fit_runs, free)
+    std = calibrated_std(jac, r0, clusters, m_eff, bands)
     return {p.name: float(std[k] * p.dvalue_du(values[p.name])) if math.isfinite(std[k]) else math.inf
             for k, p in enumerate(free)}
 
