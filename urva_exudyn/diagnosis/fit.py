@@ -55,8 +55,9 @@ vetoed.  ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
 
 Uncertainty of the winner's parameters (:func:`parameter_uncertainty`): a
 forward-difference Jacobian ``J`` of the residual vector ``r`` at the result
-(one model evaluation per continuous parameter) and two covariances in unit
-coordinates (log for log parameters), mapped back to the parameters' units:
+(one model evaluation per continuous parameter; no other) and three
+estimates in unit coordinates (log for log parameters), mapped back to the
+parameters' units:
 
 * independent cells (:func:`independent_covariance`):
   ``s^2 (J^T J)^-1``, ``s^2 = |r|^2 / (m_eff - n)`` with
@@ -64,8 +65,16 @@ coordinates (log for log parameters), mapped back to the parameters' units:
   the residual is white noise; far too small when it is model-form error
   (base parameters a few % off, another soil model), which is smooth across
   the bands and windows of a sensor, so that the cells of one sensor in one
-  run err together (a blind trial in the model-form-error mode had 1 of 3
-  true values within +-2 of these standard deviations);
+  run err together (the former estimate: a blind trial in the
+  model-form-error mode had 1 of 3 true values within +-2 of these standard
+  deviations);
+* correlated along the bands (:func:`band_effective_cells`): the same with
+  ``m_eff`` replaced by ``m_eff (1 - rho) / (1 + rho)``, the effective sample
+  size of a first-order autoregressive series, ``rho`` the residual's
+  lag-one correlation between neighbouring bands (pooled over sensors,
+  windows and runs; 0.7-0.9 on model-form error, about 0 on noise).  It
+  scales with the size of what the fit left unexplained, so it also sees an
+  error that all sensors share;
 * cluster-robust (:func:`cluster_covariance`): the sandwich
   ``(J^T J)^-1 (sum_g J_g^T u_g u_g^T J_g) (J^T J)^-1`` over the G clusters
   (one per sensor per fitted run, the blocks in which the residual is
@@ -74,38 +83,47 @@ coordinates (log for log parameters), mapped back to the parameters' units:
   corrected for its leverage, ``u_g = (I - H_gg)^(-1/2) r_g`` (the
   bias-reduced "CR2" form; the plain ``G / (G - 1)`` factor corrects only on
   average, and too little where a few clusters carry the fit).  It measures
-  how much the sensors and runs disagree about the parameters.
+  how much the sensors and runs disagree about the parameters, whatever the
+  correlation within each, and is multiplied by ``t_{G-1} / 2``, the
+  quantile of Student's t with G - 1 degrees of freedom at the normal's +-2
+  (97.7 %) over 2 (7.0 for G = 2, 2.26 for 3, 1.32 for 6, 1.13 for 12): with
+  few clusters the sandwich's own spread is large (it rests on G scores),
+  and the factor makes +-2 of it the t interval, which holds the truth about
+  95 % of the time when the clusters err independently.
 
-The standard deviation reported is the larger of the independent-cells one
-and ``t_{G-1} / 2`` times the cluster-robust one (:func:`calibrated_std`),
-where ``t_{G-1}`` is the quantile of Student's t with G - 1 degrees of
-freedom at the normal's +-2 (97.7 %): with few clusters the sandwich's own
-spread is large (it rests on G scores), and the factor (7.0 for G = 2, 2.26
-for 3, 1.32 for 6, 1.13 for 12) makes +-2 reported standard deviations the
-t interval, which holds the truth about 95 % of the time when the clusters
-err independently.  The maximum keeps every standard deviation at least the
-independent-cells one: that one is right for white noise, and a floor for
-when the G cluster scores happen to agree (the sandwich alone is then too
-small).  No pass-by is added: the Jacobian is the one the independent-cells
-estimate needed.
+The standard deviation reported is the largest of the three
+(:func:`calibrated_std`), so never smaller than the former independent-cells
+one: that one is right for white noise and a floor when the clusters happen
+to agree (each of the others can then come out too small by chance).
 
-On a synthetic weighted least-squares problem shaped like the diagnosis
-(``tests/test_fit_uncertainty.py``: blocks of 5 windows x 15 bands, errors
-smooth across the bands of a block plus white noise, 500 draws), +-2 of these
-standard deviations hold the truth for 92 % of the parameters with 3
-clusters, 94 % with 6 and 12 (the independent-cells ones for 39 %, 50 % and
-54 %, the plain ``G / (G - 1)`` sandwich without the t factor for 64 %, 87 %
-and 90 %); on white noise alone for 99 % (the independent-cells ones 98 %).
-The diagnosis has few clusters: two fitted runs with three sensors make 6;
-one fitted run with two ground sensors only 2, where the factor is 7 and the
-interval says little.  Limits: the clusters must err independently; an
-error shared by all sensors and runs alike (one that moves every cluster's
-optimum the same way, e.g. a soil model a few % too stiff seen at every
-sensor) does not show in their disagreement and is not counted; with
-clusters of very unequal leverage the t(G - 1) interval still under-covers
-somewhat (down to 91 % over a few other random designs of that problem, 3
-and 6 clusters); with one cluster (one sensor, one run) nothing can be said about the correlation and the
-independent-cells estimate is reported, too small on model-form error.
+Measured.  On a synthetic weighted least-squares problem shaped like the
+diagnosis (``tests/test_fit_uncertainty.py``: blocks of 5 windows x 15
+bands with energy-like weights, errors smooth across the bands of a block
+plus white noise, blocks independent, 500 draws), +-2 reported standard
+deviations hold the truth for 94 % of the parameters with 3 clusters, 96 %
+with 6 and 95 % with 12 (the independent-cells ones for 39 %, 50 % and
+54 %; the plain ``G / (G - 1)`` sandwich without the t factor for 64 %,
+87 % and 90 %; the cluster-robust term with its t factor alone for 92 %,
+94 % and 94 %); on white noise alone for 99 % (the independent-cells ones
+98 %).  On four blind-trial campaigns in the model-form-error mode (two
+``soil_damping``, two ``track_stiffness``, 8 parameters;
+``benchmarks/bench_blind_trial.py``), 6 of 8 true values within +-2 (the
+independent-cells standard deviations: 2 of 8, the cluster-robust term
+alone 3 of 8); the two outside are the soil's Q0 (3.9 and 3.3 standard
+deviations off; 14 and 10 before), which the soil's model-form error biases
+alike at every sensor, by a factor 2.6 in one case.
+
+Limits.  The band term assumes the cells independent across windows,
+sensors and runs once the correlation along the bands is counted; the
+cluster term assumes the clusters independent.  An error that moves every
+sensor's optimum the same way and leaves a small residual (the damping
+taking up a soil a few % too stiff) is seen by neither and not counted:
+the requirement of 90 % coverage is not met on such data (6 of 8 above; a
+sample too small to say more, and the one the band term was added on).
+The diagnosis has few clusters: two fitted runs with three sensors make 6,
+one fitted run with two ground sensors only 2, where the factor is 7 and
+the cluster term says little.  With one cluster (one sensor, one run) the
+cluster term is left out.
 Effects that estimate their parameters themselves report their own
 (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`):
 ``rail_roughness``'s come from the curvature of its marginal likelihood, whose
@@ -589,14 +607,18 @@ def _jacobian(ev: Evaluator, effect: Effect, values: Mapping[str, float], fit_ru
 
 def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, float],
                           fit_runs: Sequence[int]) -> dict[str, float]:
-    """Standard deviations of the continuous parameters, calibrated for residuals correlated within each
-    sensor of each run (:func:`calibrated_std`, module docstring), or the effect's own
+    """Standard deviations of the continuous parameters, calibrated for residuals correlated across cells
+    (:func:`calibrated_std`, module docstring), or the effect's own
     (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`) where it estimates them.
 
     The Jacobian takes one model evaluation per continuous parameter (forward differences of step
-    ``DIFF_STEP`` in unit coordinates).  The clusters are the (run, sensor) blocks of the residual
-    (:func:`residual_clusters`): with G of them, +-2 reported standard deviations hold the truth about
-    95 % of the time when the clusters err independently; an error common to all of them is not seen.
+    ``DIFF_STEP`` in unit coordinates) besides the one at the result.  The estimate is the largest of the
+    independent-cells one with the effective number of cells reduced by the residual's correlation along
+    the bands (:func:`band_effective_cells`) and the cluster-robust one over the (run, sensor) blocks
+    (:func:`residual_clusters`, :func:`cluster_covariance`) times ``t_{G-1} / 2``.  Limits (module
+    docstring): an error that moves every sensor's optimum alike is not counted, and with few clusters
+    the cluster term rests on few scores; 6 of 8 true values lay within +-2 on blind-trial campaigns with
+    model-form error.
 
     Parameters
     ----------
