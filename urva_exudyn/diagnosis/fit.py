@@ -55,7 +55,8 @@ vetoed.  ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
 
 Uncertainty of the winner's parameters (:func:`parameter_uncertainty`): a
 forward-difference Jacobian ``J`` of the residual vector ``r`` at the result
-(one model evaluation per continuous parameter; no other) and three
+(one model evaluation at the result and one per continuous parameter, the
+same as the former estimate took) and three
 estimates in unit coordinates (log for log parameters), mapped back to the
 parameters' units:
 
@@ -116,14 +117,15 @@ alike at every sensor, by a factor 2.6 in one case.
 Limits.  The band term assumes the cells independent across windows,
 sensors and runs once the correlation along the bands is counted; the
 cluster term assumes the clusters independent.  An error that moves every
-sensor's optimum the same way and leaves a small residual (the damping
-taking up a soil a few % too stiff) is seen by neither and not counted:
-the requirement of 90 % coverage is not met on such data (6 of 8 above; a
-sample too small to say more, and the one the band term was added on).
+sensor's optimum the same way and leaves a small residual (presumably the
+damping taking up a soil a few % off) is seen by neither and not counted:
+90 % coverage is not reached on such data (6 of 8 above; a sample too small
+to say more, and the one the band term was added on).
 The diagnosis has few clusters: two fitted runs with three sensors make 6,
 one fitted run with two ground sensors only 2, where the factor is 7 and
 the cluster term says little.  With one cluster (one sensor, one run) the
 cluster term is left out.
+
 Effects that estimate their parameters themselves report their own
 (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`):
 ``rail_roughness``'s come from the curvature of its marginal likelihood, whose
