@@ -105,22 +105,23 @@ deviations hold the truth for 94 % of the parameters with 3 clusters, 96 %
 with 6 and 95 % with 12 (the independent-cells ones for 39 %, 50 % and
 54 %; the plain ``G / (G - 1)`` sandwich without the t factor for 64 %,
 87 % and 90 %; the cluster-robust term with its t factor alone for 92 %,
-94 % and 94 %); on white noise alone for 99 % (the independent-cells ones
-98 %).  On four blind-trial campaigns in the model-form-error mode (two
-``soil_damping``, two ``track_stiffness``, 8 parameters;
-``benchmarks/bench_blind_trial.py``), 6 of 8 true values within +-2 (the
-independent-cells standard deviations: 2 of 8, the cluster-robust term
-alone 3 of 8); the two outside are the soil's Q0 (3.9 and 3.3 standard
-deviations off; 14 and 10 before), which the soil's model-form error biases
-alike at every sensor, by a factor 2.6 in one case.
+94 % and 94 %, the larger of it and the independent-cells one); on white noise alone for 99 % (the independent-cells ones
+98 %).  On six blind-trial campaigns in the model-form-error mode (three
+``soil_damping``, three ``track_stiffness``, 12 parameters;
+``benchmarks/bench_blind_trial.py``), 10 of 12 true values within +-2 (the
+independent-cells standard deviations: 4 of 12, the larger of them and the
+cluster term 5 of 12; on the two campaigns first seen after the band term
+was added, 4 of 4, 2 of 4 and 2 of 4); the two outside are the soil's Q0 (3.9
+and 3.3 standard deviations off; 14 and 10 before), which the soil's
+model-form error biases alike at every sensor, by a factor 2.6 in one case.
 
 Limits.  The band term assumes the cells independent across windows,
 sensors and runs once the correlation along the bands is counted; the
 cluster term assumes the clusters independent.  An error that moves every
 sensor's optimum the same way and leaves a small residual (presumably the
 damping taking up a soil a few % off) is seen by neither and not counted:
-90 % coverage is not reached on such data (6 of 8 above; a sample too small
-to say more, and the one the band term was added on).
+90 % coverage is not reached on such data (10 of 12 above, 83 %; a sample
+too small to say more, two thirds of it the one the band term was added on).
 The diagnosis has few clusters: two fitted runs with three sensors make 6,
 one fitted run with two ground sensors only 2, where the factor is 7 and
 the cluster term says little.  With one cluster (one sensor, one run) the
@@ -619,8 +620,8 @@ def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, fl
     the bands (:func:`band_effective_cells`) and the cluster-robust one over the (run, sensor) blocks
     (:func:`residual_clusters`, :func:`cluster_covariance`) times ``t_{G-1} / 2``.  Limits (module
     docstring): an error that moves every sensor's optimum alike is not counted, and with few clusters
-    the cluster term rests on few scores; 6 of 8 true values lay within +-2 on blind-trial campaigns with
-    model-form error.
+    the cluster term rests on few scores; 10 of 12 true values lay within +-2 on six blind-trial campaigns
+    with model-form error.
 
     Parameters
     ----------
