@@ -104,9 +104,9 @@ plus white noise, blocks independent, 500 draws), +-2 reported standard
 deviations hold the truth for 94 % of the parameters with 3 clusters, 96 %
 with 6 and 95 % with 12 (the independent-cells ones for 39 %, 50 % and
 54 %; the plain ``G / (G - 1)`` sandwich without the t factor for 64 %,
-87 % and 90 %; the cluster-robust term with its t factor alone for 92 %,
-94 % and 94 %, the larger of it and the independent-cells one); on white noise alone for 99 % (the independent-cells ones
-98 %).  On six blind-trial campaigns in the model-form-error mode (three
+87 % and 90 %; without the band term, i.e. the larger of the
+independent-cells one and the cluster term with its t factor, for 92 %, 94 %
+and 94 %); on white noise alone for 99 % (the independent-cells ones 98 %).  On six blind-trial campaigns in the model-form-error mode (three
 ``soil_damping``, three ``track_stiffness``, 12 parameters;
 ``benchmarks/bench_blind_trial.py``), 10 of 12 true values within +-2 (the
 independent-cells standard deviations: 4 of 12, the larger of them and the
