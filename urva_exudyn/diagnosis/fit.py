@@ -53,12 +53,89 @@ threshold, the same rule applied to the gap the winner leaves, and is not
 vetoed.  ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
 ``combination``.
 
-Uncertainty of the winner's parameters: covariance
-``s^2 (J^T J)^-1`` from a forward-difference Jacobian of the residual vector
-at the result, ``s^2 = |r|^2 / (m_eff - n)`` with ``m_eff = (sum w)^2 / sum w^2``
-the effective number of cells (cells taken as independent, so it is rather
-an underestimate); the standard deviations are mapped back from unit
-coordinates.
+Uncertainty of the winner's parameters (:func:`parameter_uncertainty`): a
+forward-difference Jacobian ``J`` of the residual vector ``r`` at the result
+(one model evaluation at the result and one per continuous parameter, the
+same as the former estimate took) and three
+estimates in unit coordinates (log for log parameters), mapped back to the
+parameters' units:
+
+* independent cells (:func:`independent_covariance`):
+  ``s^2 (J^T J)^-1``, ``s^2 = |r|^2 / (m_eff - n)`` with
+  ``m_eff = (sum w)^2 / sum w^2`` the effective number of cells.  Right when
+  the residual is white noise; far too small when it is model-form error
+  (base parameters a few % off, another soil model), which is smooth across
+  the bands and windows of a sensor, so that the cells of one sensor in one
+  run err together (the former estimate: a blind trial in the
+  model-form-error mode had 1 of 3 true values within +-2 of these standard
+  deviations);
+* correlated along the bands (:func:`band_effective_cells`): the same with
+  ``m_eff`` replaced by ``m_eff (1 - rho) / (1 + rho)``, the effective sample
+  size of a first-order autoregressive series, ``rho`` the residual's
+  lag-one correlation between neighbouring bands (pooled over sensors,
+  windows and runs; 0.7-0.9 on model-form error, about 0 on noise).  It
+  scales with the size of what the fit left unexplained, so it also sees an
+  error that all sensors share;
+* cluster-robust (:func:`cluster_covariance`): the sandwich
+  ``(J^T J)^-1 (sum_g J_g^T u_g u_g^T J_g) (J^T J)^-1`` over the G clusters
+  (one per sensor per fitted run, the blocks in which the residual is
+  correlated), with the clusters taken as independent of one another but any
+  correlation allowed within one, and each cluster's residual ``r_g``
+  corrected for its leverage, ``u_g = (I - H_gg)^(-1/2) r_g`` (the
+  bias-reduced "CR2" form; the plain ``G / (G - 1)`` factor corrects only on
+  average, and too little where a few clusters carry the fit).  It measures
+  how much the sensors and runs disagree about the parameters, whatever the
+  correlation within each, and is multiplied by ``t_{G-1} / 2``, the
+  quantile of Student's t with G - 1 degrees of freedom at the normal's +-2
+  (97.7 %) over 2 (7.0 for G = 2, 2.26 for 3, 1.32 for 6, 1.13 for 12): with
+  few clusters the sandwich's own spread is large (it rests on G scores),
+  and the factor makes +-2 of it the t interval, which holds the truth about
+  95 % of the time when the clusters err independently.
+
+The standard deviation reported is the largest of the three
+(:func:`calibrated_std`), so never smaller than the former independent-cells
+one: that one is right for white noise and a floor when the clusters happen
+to agree (each of the others can then come out too small by chance).
+
+Measured.  On a synthetic weighted least-squares problem shaped like the
+diagnosis (``tests/test_fit_uncertainty.py``: blocks of 5 windows x 15
+bands with energy-like weights, errors smooth across the bands of a block
+plus white noise, blocks independent, 500 draws), +-2 reported standard
+deviations hold the truth for 94 % of the parameters with 3 clusters, 96 %
+with 6 and 95 % with 12 (the independent-cells ones for 39 %, 50 % and
+54 %; the plain ``G / (G - 1)`` sandwich without the t factor for 64 %,
+87 % and 90 %; without the band term, i.e. the larger of the
+independent-cells one and the cluster term with its t factor, for 92 %, 94 %
+and 94 %); on white noise alone for 99 % (the independent-cells ones 98 %).  On six blind-trial campaigns in the model-form-error mode (three
+``soil_damping``, three ``track_stiffness``, 12 parameters;
+``benchmarks/bench_blind_trial.py``), 10 of 12 true values within +-2 (the
+independent-cells standard deviations: 4 of 12, the larger of them and the
+cluster term 5 of 12; on the two campaigns first seen after the band term
+was added, 4 of 4, 2 of 4 and 2 of 4); the two outside are the soil's Q0 (3.9
+and 3.3 standard deviations off; 14 and 10 before), which the soil's
+model-form error biases alike at every sensor, by a factor 2.6 in one case.
+
+Limits.  The band term assumes the cells independent across windows,
+sensors and runs once the correlation along the bands is counted; the
+cluster term assumes the clusters independent.  An error that moves every
+sensor's optimum the same way and leaves a small residual (presumably the
+damping taking up a soil a few % off) is seen by neither and not counted:
+90 % coverage is not reached on such data (10 of 12 above, 83 %; a sample
+too small to say more, two thirds of it the one the band term was added on).
+The diagnosis has few clusters: two fitted runs with three sensors make 6,
+one fitted run with two ground sensors only 2, where the factor is 7 and
+the cluster term says little.  With one cluster (one sensor, one run) the
+cluster term is left out.
+
+Effects that estimate their parameters themselves report their own
+(:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`):
+``rail_roughness``'s come from the curvature of its marginal likelihood, whose
+Gaussian model of the profile holds the correlation that the roughness
+itself makes along the rail but, like the independent-cells estimate, not a
+model-form error (e.g. a vehicle transfer a few % off); they are not
+corrected here, since that likelihood couples all channels through the one
+profile and has no per-cluster terms to form a sandwich from, and their
+coverage on such data has not been measured.
 """
 from __future__ import annotations
 
@@ -68,6 +145,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import norm as normal
+from scipy.stats import t as student_t
 
 from ..errors import SolverError
 from ..processes import TaskFailed
@@ -78,7 +157,8 @@ from .gap import balanced_gap, noise_gap_db, residual_vector, scalar_gap, sensor
 
 __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_DB", "VETO_MIN_DB",
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
-           "EffectFit", "fit_effect", "parameter_uncertainty", "Ranking", "Combination", "threshold_db",
+           "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
+           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db",
            "vetoed", "decide", "rank_effects", "forward_selection"]
 
 MIN_REDUCTION_DB = 0.5
@@ -344,10 +424,204 @@ def vetoed(fit: EffectFit) -> str:
     return ", ".join(worse)
 
 
+def independent_covariance(jacobian: np.ndarray, residual: np.ndarray, effective_cells: float) -> np.ndarray:
+    """Covariance of least-squares parameters with the cells taken as independent: ``s^2 (J^T J)^-1``.
+
+    ``s^2 = |r|^2 / max(m_eff - n, 1)`` (module docstring).
+
+    Parameters
+    ----------
+    jacobian : numpy.ndarray
+        ``J``, shape (m, n): d residual / d parameter at the result.
+    residual : numpy.ndarray
+        ``r``, shape (m,), at the result.
+    effective_cells : float
+        ``m_eff``, the effective number of independent cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        The covariance, shape (n, n).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``J^T J`` is singular.
+    """
+    jac, r = np.asarray(jacobian, dtype=float), np.asarray(residual, dtype=float)
+    s2 = float(r @ r) / max(float(effective_cells) - jac.shape[1], 1.0)
+    return s2 * np.linalg.inv(jac.T @ jac)
+
+
+def cluster_covariance(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndarray) -> tuple[np.ndarray, int]:
+    """Cluster-robust (sandwich) covariance of least-squares parameters, bias-reduced (CR2).
+
+    ``(J^T J)^-1 (sum_g J_g^T u_g u_g^T J_g) (J^T J)^-1`` over the clusters g (the rows with one label), with
+    ``u_g = (I - H_gg)^(-1/2) r_g`` and ``H_gg = J_g (J^T J)^-1 J_g^T`` the cluster's leverage: the fitted
+    residual of a cluster is smaller than its error, by as much as the cluster pulls the fit towards
+    itself, and this undoes it (exactly for independent, equal-variance errors; the plain
+    ``G / (G - 1)`` factor does it only on average, and too little where a few clusters carry the fit).
+    Rows whose residual and Jacobian are zero (cells of no weight) count in no cluster.
+
+    Parameters
+    ----------
+    jacobian : numpy.ndarray
+        ``J``, shape (m, n).
+    residual : numpy.ndarray
+        ``r``, shape (m,).
+    clusters : numpy.ndarray
+        Integer cluster label of each row, shape (m,).
+
+    Returns
+    -------
+    (numpy.ndarray, int)
+        The covariance, shape (n, n), and the number G of clusters (the covariance is NaN when G < 2).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``J^T J`` is singular.
+    """
+    jac, r = np.asarray(jacobian, dtype=float), np.asarray(residual, dtype=float)
+    labels = np.asarray(clusters)
+    bread = np.linalg.inv(jac.T @ jac)
+    live = (r != 0.0) | np.any(jac != 0.0, axis=1)
+    names = np.unique(labels[live])
+    if names.size < 2:
+        return np.full_like(bread, np.nan), int(names.size)
+    root = np.linalg.cholesky(bread)              # H_gg = (J_g L)(J_g L)^T with bread = L L^T
+    scores = np.zeros((names.size, jac.shape[1]))
+    for k, name in enumerate(names):
+        rows = live & (labels == name)
+        jg, rg = jac[rows], r[rows]
+        u, sv, _ = np.linalg.svd(jg @ root, full_matrices=False)
+        scale = 1.0 / np.sqrt(np.clip(1.0 - sv * sv, 1e-6, None)) - 1.0
+        scores[k] = jg.T @ (rg + u @ (scale * (u.T @ rg)))
+    return bread @ (scores.T @ scores) @ bread, int(names.size)
+
+
+def band_effective_cells(residual: np.ndarray, bands: int, effective_cells: float) -> float:
+    """The effective number of independent cells once the residual's correlation along the bands is counted.
+
+    ``m_eff (1 - rho) / (1 + rho)``, the effective sample size of a first-order autoregressive series, with
+    ``rho`` (clipped to [0, 1]) the lag-one correlation of the residual between neighbouring bands of one
+    sensor, window and run, pooled over all of them.
+
+    Parameters
+    ----------
+    residual : numpy.ndarray
+        ``r``, shape (m,), laid out as :func:`~urva_exudyn.diagnosis.gap.residual_vector` (the bands the
+        fastest index).
+    bands : int
+        Number of bands per sensor and window.
+    effective_cells : float
+        ``m_eff`` of the cells taken as independent.
+
+    Returns
+    -------
+    float
+        The effective number of cells, at most ``effective_cells``.
+    """
+    rows = np.asarray(residual, dtype=float).reshape(-1, int(bands))
+    a, b = rows[:, :-1].ravel(), rows[:, 1:].ravel()
+    norm = math.sqrt(float(a @ a) * float(b @ b))
+    rho = min(max(float(a @ b) / norm, 0.0), 1.0) if norm > 0 else 0.0
+    return float(effective_cells) * (1.0 - rho) / (1.0 + rho)
+
+
+def calibrated_std(jacobian: np.ndarray, residual: np.ndarray, clusters: np.ndarray,
+                   effective_cells: float, bands: int | None = None) -> np.ndarray:
+    """Standard deviations of least-squares parameters for residuals correlated across cells (module docstring).
+
+    Per parameter the largest of: the independent-cells one (:func:`independent_covariance`) with
+    ``m_eff`` replaced by :func:`band_effective_cells` (when ``bands`` is given), and
+    ``t_{G-1}(0.977) / 2`` times the cluster-robust one (:func:`cluster_covariance`; left out with fewer
+    than two clusters).  Never below the independent-cells one with ``m_eff``.
+
+    Parameters
+    ----------
+    jacobian : numpy.ndarray
+        ``J``, shape (m, n).
+    residual : numpy.ndarray
+        ``r``, shape (m,).
+    clusters : numpy.ndarray
+        Integer cluster label of each row, shape (m,).
+    effective_cells : float
+        ``m_eff``, the effective number of cells taken as independent.
+    bands : int, optional
+        Number of bands per sensor and window (the residual's fastest index); None: the correlation along
+        the bands is not estimated.
+
+    Returns
+    -------
+    numpy.ndarray
+        The standard deviations, shape (n,), in the Jacobian's parameter coordinates (inf where ``J^T J``
+        is singular).
+    """
+    jac = np.asarray(jacobian, dtype=float)
+    cells = effective_cells if bands is None else band_effective_cells(residual, bands, effective_cells)
+    try:
+        smooth = np.sqrt(np.clip(np.diag(independent_covariance(jac, residual, cells)), 0.0, None))
+        robust, g = cluster_covariance(jac, residual, clusters)
+    except np.linalg.LinAlgError:
+        return np.full(jac.shape[1], math.inf)
+    if g < 2:
+        return smooth
+    factor = float(student_t.ppf(normal.cdf(2.0), g - 1)) / 2.0
+    return np.maximum(smooth, factor * np.sqrt(np.clip(np.diag(robust), 0.0, None)))
+
+
+def residual_clusters(gaps: Sequence) -> np.ndarray:
+    """Cluster label of each entry of :func:`~urva_exudyn.diagnosis.gap.residual_vector`: one per channel per run.
+
+    Parameters
+    ----------
+    gaps : sequence of RunGap
+        The runs' cells, in the order of the residual vector.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer labels, 0 for the first run's first channel, counting on over channels and runs.
+    """
+    labels, offset = [], 0
+    for g in gaps:
+        channel = np.arange(g.weight.shape[0])[:, None, None] + offset
+        labels.append(np.broadcast_to(channel, g.weight.shape).ravel())
+        offset += g.weight.shape[0]
+    return np.concatenate(labels) if labels else np.zeros(0, dtype=int)
+
+
+def _jacobian(ev: Evaluator, effect: Effect, values: Mapping[str, float], fit_runs: Sequence[int], free):
+    """(J in unit coordinates, r, cluster labels, m_eff, bands per row) at ``values`` on the fitted runs."""
+    gaps = ev.gaps(effect, values, fit_runs)
+    r0 = residual_vector(gaps)
+    jac = np.empty((r0.size, len(free)))
+    for k, p in enumerate(free):
+        u = p.to_unit(values[p.name])
+        h = DIFF_STEP if u + DIFF_STEP <= 1.0 else -DIFF_STEP
+        v = dict(values)
+        v[p.name] = p.from_unit(u + h)
+        jac[:, k] = (residual_vector(ev.gaps(effect, v, fit_runs)) - r0) / h
+    w = np.concatenate([g.weight.ravel() for g in gaps])
+    m_eff = float(w.sum() ** 2 / max(np.sum(w * w), 1e-300))
+    return jac, r0, residual_clusters(gaps), m_eff, int(gaps[0].weight.shape[-1])
+
+
 def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, float],
                           fit_runs: Sequence[int]) -> dict[str, float]:
-    """Standard deviations of the continuous parameters from the Jacobian (module docstring), or the
-    effect's own (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`) where it estimates them.
+    """Standard deviations of the continuous parameters, calibrated for residuals correlated across cells
+    (:func:`calibrated_std`, module docstring), or the effect's own
+    (:meth:`~urva_exudyn.diagnosis.model.Effect.own_uncertainty`) where it estimates them.
+
+    The Jacobian takes one model evaluation per continuous parameter (forward differences of step
+    ``DIFF_STEP`` in unit coordinates) besides the one at the result.  The estimate is the largest of the
+    independent-cells one with the effective number of cells reduced by the residual's correlation along
+    the bands (:func:`band_effective_cells`) and the cluster-robust one over the (run, sensor) blocks
+    (:func:`residual_clusters`, :func:`cluster_covariance`) times ``t_{G-1} / 2``.  Limits (module
+    docstring): an error that moves every sensor's optimum alike is not counted, and with few clusters
+    the cluster term rests on few scores; 10 of 12 true values lay within +-2 on six blind-trial campaigns
+    with model-form error.
 
     Parameters
     ----------
@@ -371,24 +645,9 @@ def parameter_uncertainty(ev: Evaluator, effect: Effect, values: Mapping[str, fl
     free = [p for p in effect.parameters if not p.integer]
     if not free:
         return {}
-    gaps = ev.gaps(effect, values, fit_runs)
-    r0 = residual_vector(gaps)
-    jac = np.empty((r0.size, len(free)))
-    for k, p in enumerate(free):
-        u = p.to_unit(values[p.name])
-        h = DIFF_STEP if u + DIFF_STEP <= 1.0 else -DIFF_STEP
-        v = dict(values)
-        v[p.name] = p.from_unit(u + h)
-        jac[:, k] = (residual_vector(ev.gaps(effect, v, fit_runs)) - r0) / h
-    w = np.concatenate([g.weight.ravel() for g in gaps])
-    m_eff = float(w.sum() ** 2 / max(np.sum(w * w), 1e-300))
-    dof = max(m_eff - len(free), 1.0)
-    s2 = float(r0 @ r0) / dof
-    try:
-        cov = s2 * np.linalg.inv(jac.T @ jac)
-    except np.linalg.LinAlgError:
-        return {p.name: math.inf for p in free}
-    return {p.name: float(math.sqrt(max(cov[k, k], 0.0)) * p.dvalue_du(values[p.name]))
+    jac, r0, clusters, m_eff, bands = _jacobian(ev, effect, values, fit_runs, free)
+    std = calibrated_std(jac, r0, clusters, m_eff, bands)
+    return {p.name: float(std[k] * p.dvalue_du(values[p.name])) if math.isfinite(std[k]) else math.inf
             for k, p in enumerate(free)}
 
 
