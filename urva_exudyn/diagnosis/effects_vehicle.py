@@ -15,11 +15,12 @@ import numpy as np
 
 from ..rail_profile import FadedProfile, ProfileSum
 from .align import fractional_shift
-from .locate import delay_correlation, envelope, folded_peak_x_m, run_residual
+from .locate import amplitude_misfit, scanned_minima, delay_correlation, envelope, folded_peak_x_m, run_residual
 from .model import NONE, Effect, Parameter, record_key
 from .roughness import estimate_roughness
 
-__all__ = ["ROUGHNESS_SEED", "ROUGHNESS_PERIOD_M", "FADE_M", "FLAT_OFFSETS_M", "FLAT_MIN_SCORE",
+__all__ = ["ROUGHNESS_SEED", "ROUGHNESS_PERIOD_M", "FADE_M", "FLAT_PROBE_DEPTH_M", "FLAT_PROBE_STEP_M",
+           "FLAT_PROBE_REACH_M", "FLAT_PROBE_HALVINGS", "FLAT_MIN_SCORE",
            "GROUP_GAP_M", "WheelFlat", "RailRoughness", "OtherWheels", "wheel_groups", "delayed"]
 
 ROUGHNESS_SEED = 1
@@ -28,10 +29,15 @@ ROUGHNESS_PERIOD_M = 128.0
 #: roughness fades in over (a, b) m past the leading wheel's start (the static start needs a smooth rail)
 FADE_M = (0.02, 0.12)
 
-#: grid of the flat's centre relative to the located residual peak (m): measured on independent
-#: campaigns, the motor-wheel acceleration peaks within 1 cm of the centre, the nearest ground sensor's
-#: residual (its delay |y| / Cr taken off) about 3 cm before it
-FLAT_OFFSETS_M = (-0.02, 0.0, 0.02, 0.04)
+#: the flat's centre in each run is searched by simulating a flat of this depth (m) at trial centres
+#: (:meth:`WheelFlat.prepared`), its size profiled out
+FLAT_PROBE_DEPTH_M = 3e-4
+#: that search: its step (m), its reach either side of the folded residual peak (m: the peak lies at an
+#: edge of the flat's chord, up to 2.6 cm from the centre for 1 mm, or where its impact meets the step),
+#: and halvings of the step after the scan (resolution 1 cm / 2^2 = 2.5 mm)
+FLAT_PROBE_STEP_M = 0.01
+FLAT_PROBE_REACH_M = 0.05
+FLAT_PROBE_HALVINGS = 2
 #: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase, averaged over
 #: the passes over it, reaches this (a 5-sigma peak per pass; white noise alone gives some 10-20 at the
 #: best of a few hundred phases); below it, in a simulated span shorter than a wheel turn, the run's flat is
@@ -53,24 +59,46 @@ class WheelFlat(Effect):
 
     The flat's depth ``depth_m`` is shared by all runs; its phase is not (a
     wheel does not stop at the same angle every time): each run's impacts are
-    located in that run's own residual (:meth:`prepared`,
-    :func:`~urva_exudyn.diagnosis.locate.folded_peak_x_m`: the residual folded
-    over the period 2 pi R, vehicle channels if there are any, else the ground
-    channels nearest the track), like its alignment shift, for the fitted and
-    the held-out runs alike.  ``impact_offset_m`` (shared) is where the flat's
-    centre meets the rail relative to the located peak.  ``impact_x_m`` (an
-    instance field, not fitted) gives the phase instead: the first impact's
-    position from the step, one value for every run or a mapping run name ->
-    value (a virtual campaign's truth); a run with neither strikes first at
-    the step.
+    located in that run's own residual (:meth:`prepared`), like its alignment
+    shift, for the fitted and the held-out runs alike, in two steps:
+
+    1. the residual folded over the period 2 pi R
+       (:func:`~urva_exudyn.diagnosis.locate.folded_peak_x_m`, vehicle channels
+       if there are any, else the ground channel nearest the track) gives the
+       phase where it peaks once per revolution;
+    2. that peak is not the flat's centre: the wheel's acceleration peaks at
+       an edge of the chord, where it leaves or meets the rail again, which
+       edge depending on speed and tyre, and where an impact meets the step
+       the residual is that of the two together, not of the flat.  So the
+       centre is searched around the peak (:data:`FLAT_PROBE_REACH_M`) with
+       the model itself: a flat of :data:`FLAT_PROBE_DEPTH_M` simulated at
+       trial centres, each compared with the residual on all the run's channels
+       with its size profiled out
+       (:func:`~urva_exudyn.diagnosis.locate.amplitude_misfit`, the white-noise
+       likelihood), every :data:`FLAT_PROBE_STEP_M`, then the step halved
+       around the least misfit (:func:`~urva_exudyn.diagnosis.locate.scanned_minima`;
+       15 pass-bys a run).
+
+    The profiled sizes of the fitted runs (their median, times the probe's
+    depth) start the depth's fit (:attr:`depth_start_m`); the held-out runs'
+    do not enter.  ``impact_offset_m`` (shared) is where the flat's centre
+    meets the rail relative to the located one (near zero).  ``impact_x_m``
+    (an instance field, not fitted) gives the phase instead: the first
+    impact's position from the step, one value for every run or a mapping run
+    name -> value (a virtual campaign's truth); a run with neither strikes
+    first at the step.
 
     Attributes
     ----------
     phases_x_m : dict of str to float or None
-        Run name -> the first located residual peak, m along the track, set by :meth:`prepared`.
+        Run name -> the located centre of the run's first impact, m along the track, set by
+        :meth:`prepared`.
     impact_x_m : float or dict of str to float or None
         Given phases (not fitted): the first impact's position from the step, m; one value for every
         run, or run name -> value.  When given, ``impact_offset_m`` is not applied.
+    depth_start_m : float or None
+        The depth the fit starts from (m), from the fitted runs' profiled sizes, set by :meth:`prepared`
+        (None: the grid of depths).
     """
 
     name: str = "wheel_flat"
@@ -86,23 +114,27 @@ class WheelFlat(Effect):
                           "axle-box accelerometer (the impact in the wheel, not in the ground)")
     phases_x_m: object = field(default=None, compare=False, repr=False)
     impact_x_m: object = field(default=None, compare=False)
+    depth_start_m: object = field(default=None, compare=False)
 
     def prepared(self, ev, fit_runs):
-        """Locate each run's impacts in its residual (all runs: the phase is each run's own nuisance).
+        """Locate each run's impacts in its residual (all runs: the phase is each run's own nuisance;
+        class docstring).
 
         Parameters
         ----------
         ev : Evaluator
             The evaluator holding the runs' models and measured records.
         fit_runs : sequence of int
-            Indices of the runs the effect is fitted on (unused: every run of ``ev`` is located, the held-out ones included).
+            Indices of the runs the effect is fitted on (only their profiled sizes start the depth's fit;
+            every run of ``ev`` is located, the held-out ones included).
 
         Returns
         -------
         WheelFlat
-            A copy with :attr:`phases_x_m` set for every run with vehicle or ground channels.
+            A copy with :attr:`phases_x_m` set for every run with vehicle or ground channels, and
+            :attr:`depth_start_m`.
         """
-        phases = {}
+        phases, seen = {}, {}
         for i, model in enumerate(ev.models):
             res = run_residual(ev, i)
             radius = _flat_radius_m(model)
@@ -116,11 +148,46 @@ class WheelFlat(Effect):
             start, end = model.lead_path_m
             if score < FLAT_MIN_SCORE and end - start < period - 0.2:
                 x = end + 0.1       # nothing seen in a span shorter than a turn: the flat strikes after it
+            else:
+                seen[i] = (float(x), res)
             phases[model.run.name] = float(x)
-        return dataclasses.replace(self, phases_x_m=phases)
+        sizes = {}
+        if seen:
+            found = self._probed_centres(ev, seen)
+            for i, (x, _, amplitude) in found.items():
+                phases[ev.models[i].run.name] = float(x)
+                sizes[i] = amplitude
+        fitted = [sizes[i] for i in fit_runs if sizes.get(i, 0.0) > 0.0]
+        depth = None
+        if fitted:
+            lo, hi = self.parameters[0].lower, self.parameters[0].upper
+            depth = float(min(hi, max(lo, FLAT_PROBE_DEPTH_M * float(np.median(fitted)))))
+        return dataclasses.replace(self, phases_x_m=phases, depth_start_m=depth)
+
+    @staticmethod
+    def _probed_centres(ev, seen):
+        """Run index -> (centre, misfit, size) of the probe flat that best explains the residual near
+        the folded peak (class docstring, step 2)."""
+        values = {"depth_m": FLAT_PROBE_DEPTH_M, "impact_offset_m": 0.0}
+
+        def evaluate(points):
+            probe = WheelFlat(impact_x_m={ev.models[i].run.name: x - ev.models[i].scenario.conditions.step_position_m
+                                          for i, x in points.items()})
+            ev.prefetch(probe, values, list(points))
+            out = {}
+            for i in points:
+                res = seen[i][1]
+                a, _ = ev.aligned(probe, values, i)
+                change = {c: np.interp(res.time_s, a.time_s, a.sim[c]) - res.base[c] for c in res.residual
+                          if c in a.sim}
+                out[i] = amplitude_misfit(res, change)
+            return out
+
+        return scanned_minima(evaluate, {i: x for i, (x, _) in seen.items()}, step_m=FLAT_PROBE_STEP_M,
+                                reach_m=FLAT_PROBE_REACH_M, halvings=FLAT_PROBE_HALVINGS)
 
     def first_impact_x_m(self, model) -> float:
-        """The located (or given) first residual peak of a run, m along the track.
+        """The located (or given) centre of a run's first impact, m along the track.
 
         Parameters
         ----------
@@ -151,8 +218,22 @@ class WheelFlat(Effect):
         return record_key(f"{self.name}#{self._tag()}", self.check(values))
 
     def grid(self, model):
-        return ([{"depth_m": 3e-4, "impact_offset_m": dx} for dx in FLAT_OFFSETS_M]
-                + [{"depth_m": d, "impact_offset_m": 0.0} for d in (1e-4, 6e-4)])
+        """The located centres (offset 0) at the depth from the fitted runs' profiled sizes, or, without
+        it, at 0.1, 0.3 and 0.6 mm.
+
+        Parameters
+        ----------
+        model : RunModel
+            The model of a fitted run (unused).
+
+        Returns
+        -------
+        list of dict
+            ``depth_m`` and ``impact_offset_m``, m.
+        """
+        if self.depth_start_m is not None:
+            return [{"depth_m": float(self.depth_start_m), "impact_offset_m": 0.0}]
+        return [{"depth_m": d, "impact_offset_m": 0.0} for d in (1e-4, 3e-4, 6e-4)]
 
     def passby_inputs(self, model, values):
         from ..wheel import FlattedWheel

@@ -19,7 +19,7 @@ from .align import noise_std
 from .model import NONE
 
 __all__ = ["RunResidual", "run_residual", "lead_x_m", "envelope", "folded_peak_x_m", "located_x_m",
-           "delay_correlation"]
+           "delay_correlation", "amplitude_misfit", "scanned_minima"]
 
 
 @dataclass(frozen=True)
@@ -243,3 +243,93 @@ def delay_correlation(res: RunResidual, channels, delays_s) -> np.ndarray:
         c = correlate(r, b, mode="full", method="fft")[b.size - 1:] / max(float(b @ b), 1e-300)
         out += np.interp(lag, np.arange(c.size), c, right=0.0)
     return out / len(channels)
+
+
+def amplitude_misfit(res: RunResidual, change) -> tuple[float, float]:
+    """Whitened misfit of the residual by a model change scaled by its best non-negative amplitude.
+
+    With ``d`` the residual and ``u`` the change (both over each channel's
+    noise level, all channels of ``change`` together), the least-squares
+    amplitude is ``a = max(<d, u>, 0) / <u, u>`` and the misfit
+    ``|d - a u|^2``: minus twice the log-likelihood of white noise, with the
+    change's size profiled out (a located event need not have the size it was
+    simulated with).
+
+    Parameters
+    ----------
+    res : RunResidual
+        The run's residual.
+    change : mapping of str to numpy.ndarray
+        Channel name -> the effect's change of the model (effect minus base model) on ``res.time_s``,
+        in the channel's quantity.
+
+    Returns
+    -------
+    (float, float)
+        The misfit (dimensionless: a sum of squared noise levels) and the amplitude a (dimensionless;
+        0 when the change is zero or points away from the residual).
+    """
+    dd = du = uu = 0.0
+    for name, u in change.items():
+        sigma = res.noise[name]
+        d = np.asarray(res.residual[name], dtype=float) / sigma
+        u = np.asarray(u, dtype=float) / sigma
+        dd += float(d @ d)
+        du += float(d @ u)
+        uu += float(u @ u)
+    amplitude = max(du, 0.0) / uu if uu > 0 else 0.0
+    return dd - 2.0 * amplitude * du + amplitude * amplitude * uu, amplitude
+
+
+def scanned_minima(evaluate, starts, *, step_m: float, reach_m: float, halvings: int) -> dict:
+    """Minima of several one-dimensional functions, each scanned around its start, searched together.
+
+    Each function is evaluated every ``step_m`` from its start to ``reach_m``
+    either side (a scan, not a descent: a misfit with its size profiled out
+    is flat wherever the trial event misses the measured one, so a local
+    search started there stays there); then ``halvings`` times the step is
+    halved and the points half a step either side of the best are tried.  The
+    best point tried is the result.  The functions are evaluated in rounds,
+    one point of each function per call of ``evaluate`` (so that one call can
+    simulate all of them at once).
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate({key: x})`` -> ``{key: (value, extra)}``: each function's value at its point, and
+        anything to keep with it.
+    starts : mapping
+        key -> the start x of that function.
+    step_m : float
+        The scan's step (in the unit of x, > 0).
+    reach_m : float
+        The scan reaches this far either side of the start (same unit).
+    halvings : int
+        Times the step is halved after the scan.
+
+    Returns
+    -------
+    dict
+        key -> ``(x, value, extra)`` at the best point tried.
+    """
+    tried = {k: {} for k in starts}
+
+    def run(wanted):
+        """Evaluate every key's wanted points, one point per key per call."""
+        wanted = {k: list(dict.fromkeys(round(x, 9) for x in xs if round(x, 9) not in tried[k]))
+                  for k, xs in wanted.items()}
+        while any(wanted.values()):
+            points = {k: xs.pop(0) for k, xs in wanted.items() if xs}
+            for k, (value, extra) in evaluate(points).items():
+                tried[k][points[k]] = (value, extra)
+
+    def best(k):
+        return min(tried[k], key=lambda x: tried[k][x][0])
+
+    n = int(math.floor(reach_m / step_m + 1e-9))
+    run({k: [x0 + j * step_m for j in range(-n, n + 1)] for k, x0 in starts.items()})
+    h = step_m
+    for _ in range(int(halvings)):
+        h /= 2.0
+        run({k: [best(k) - h, best(k) + h] for k in starts})
+    return {k: (best(k), *tried[k][best(k)]) for k in starts}
