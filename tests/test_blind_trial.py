@@ -10,10 +10,15 @@ takes about two minutes a case on 2 cores, and the whole suite must stay under 1
 crime, apart from noise, time origin and the roughness realisation): these tests check the
 diagnosis, not the model.
 
-Known limitation, kept visible as a strict expected failure: on these short records (0.12 s, one
-flat impact or none per run) the flat that strikes every 2 pi R is ranked behind rail_roughness,
-whose estimate absorbs its impact (held-out gap 0.81 dB with the flat against 0.61 dB with the
-roughness, from 2.62 dB).
+The flat case is the hard one: on these short records (0.12 s, 0.67-1.0 m of travel, shorter
+than 2 pi R = 2.14 m) each run holds one impact, and with this seed the flat first strikes 0.3 mm
+before the step, in every run (the trial draws one phase per case), so that a dip in the rail at the
+step, which the roughness estimate from the fitted runs becomes, predicts the held-out runs too
+(held-out gap 0.61 dB from 2.62 dB).  The exact flat model tells them apart only at each run's own
+flat centre: located at the folded residual peak, the centres were 1.4-4 cm off (the residual of a
+flat striking at the step peaks where flat and step meet), and the flat left 0.81 dB; located with
+the model (a probe flat scanned around the peak), they are within 2.1 mm and the flat leaves 0.14 dB
+(depth 0.230 mm against 0.239 mm).
 """
 from __future__ import annotations
 
@@ -53,8 +58,6 @@ def test_small_blind_trial_names_the_soil_effect_and_scores_the_trial(trial):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="short records: the flat's impact is absorbed by the roughness estimate "
-                                       "(module docstring)")
 def test_small_blind_trial_names_the_wheel_flat(trial):
     out, result = trial
     flat = result.cases[0]

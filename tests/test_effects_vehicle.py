@@ -71,9 +71,10 @@ def test_wheel_flat_impacts_are_located_in_each_runs_own_residual(tmp_path, vehi
     ev = Evaluator(read_measurement(_flat_campaign(tmp_path / "m", scenario, vehicle)), scenario, workers=1)
     e = effect("wheel_flat").prepared(ev, split_runs(ev.runs)[0])
     located = {ev.runs[i].conditions.speed_m_s: e.phases_x_m[ev.runs[i].name] for i in range(len(ev.runs))}
-    # within the grid of impact_offset_m around the located peak (FLAT_OFFSETS_M: -2 to +4 cm)
+    # the flat's centre, searched with the model around the folded residual peak (2.5 mm resolution)
     for speed, x in FIRST_IMPACT_X_M.items():
-        assert -0.02 - 0.01 <= x - located[speed] <= 0.04 + 0.01, (speed, located)
+        assert abs(x - located[speed]) <= 0.005, (speed, located)
+    assert e.depth_start_m == pytest.approx(FLAT_DEPTH_M, rel=0.3)
 
 
 @pytest.mark.slow

@@ -15,7 +15,8 @@ import numpy as np
 
 from ..rail_profile import FadedProfile, ProfileSum
 from .align import fractional_shift
-from .locate import amplitude_misfit, scanned_minima, delay_correlation, envelope, folded_peak_x_m, run_residual
+from .locate import (amplitude_misfit, delay_correlation, envelope, folded_peak_x_m, run_residual,
+                     scanned_minima)
 from .model import NONE, Effect, Parameter, record_key
 from .roughness import estimate_roughness
 
@@ -171,7 +172,8 @@ class WheelFlat(Effect):
         values = {"depth_m": FLAT_PROBE_DEPTH_M, "impact_offset_m": 0.0}
 
         def evaluate(points):
-            probe = WheelFlat(impact_x_m={ev.models[i].run.name: x - ev.models[i].scenario.conditions.step_position_m
+            models = ev.models
+            probe = WheelFlat(impact_x_m={models[i].run.name: x - models[i].scenario.conditions.step_position_m
                                           for i, x in points.items()})
             ev.prefetch(probe, values, list(points))
             out = {}

@@ -7,6 +7,12 @@ or a bogie a metre off, leaves a gap that the least-squares steps cannot see
 through.  Everything here works on one run's base alignment
 (:meth:`~urva_exudyn.diagnosis.fit.Evaluator.aligned` of ``none``): the
 measured and simulated channels on the simulation's clock, band-limited.
+
+A residual's peak need not be where the effect sits (a flat's impact peaks at
+an edge of its chord, or where it meets the step); :func:`amplitude_misfit`
+and :func:`scanned_minima` then place the effect with the model itself: trial
+positions simulated and compared with the residual, the effect's size
+profiled out.
 """
 from __future__ import annotations
 
