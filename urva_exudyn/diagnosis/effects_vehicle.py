@@ -34,11 +34,12 @@ FADE_M = (0.02, 0.12)
 #: (:meth:`WheelFlat.prepared`), its size profiled out
 FLAT_PROBE_DEPTH_M = 3e-4
 #: that search: its step (m), its reach either side of the folded residual peak (m: the peak lies at an
-#: edge of the flat's chord, up to 2.6 cm from the centre for 1 mm, or where its impact meets the step),
-#: and halvings of the step after the scan (resolution 1 cm / 2^2 = 2.5 mm)
-FLAT_PROBE_STEP_M = 0.01
-FLAT_PROBE_REACH_M = 0.05
-FLAT_PROBE_HALVINGS = 2
+#: edge of the flat's chord, up to 2.6 cm from the centre for 1 mm, or where its impact meets the step;
+#: the halvings reach a step further), and halvings of the step after the scan (resolution
+#: 2 cm / 2^3 = 2.5 mm): 11 pass-bys a run
+FLAT_PROBE_STEP_M = 0.02
+FLAT_PROBE_REACH_M = 0.04
+FLAT_PROBE_HALVINGS = 3
 #: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase, averaged over
 #: the passes over it, reaches this (a 5-sigma peak per pass; white noise alone gives some 10-20 at the
 #: best of a few hundred phases); below it, in a simulated span shorter than a wheel turn, the run's flat is
@@ -78,7 +79,7 @@ class WheelFlat(Effect):
        (:func:`~urva_exudyn.diagnosis.locate.amplitude_misfit`, the white-noise
        likelihood), every :data:`FLAT_PROBE_STEP_M`, then the step halved
        around the least misfit (:func:`~urva_exudyn.diagnosis.locate.scanned_minima`;
-       15 pass-bys a run).
+       11 pass-bys a run).
 
     The profiled sizes of the fitted runs (their median, times the probe's
     depth) start the depth's fit (:attr:`depth_start_m`); the held-out runs'
