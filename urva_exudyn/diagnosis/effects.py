@@ -18,12 +18,13 @@ The catalogue (signature = where it shows: sensor, band, window):
     Parameters ``depth_m`` (0.05-1 mm, log; the flat's length
     ``2 sqrt(2 R d - d^2)`` is reported), shared by all runs, and
     ``impact_offset_m`` (-0.06 to 0.06 m): where the flat's centre meets the
-    rail relative to the located residual peak.  The phase (where the first
+    rail relative to the located centre.  The phase (where the first
     impact falls) differs from run to run: each run's impacts are located in
     its own residual, folded over 2 pi R (vehicle channels, or the nearest
-    ground channel without them).  Signature: impacts every 2 pi R in the
-    motor-wheel acceleration, broadband 50-500 Hz, in every window they fall
-    in, repeated in the ground.
+    ground channel without them), and the flat's centre then searched around
+    that peak with the model (:class:`~urva_exudyn.diagnosis.effects_vehicle.WheelFlat`).
+    Signature: impacts every 2 pi R in the motor-wheel acceleration,
+    broadband 50-500 Hz, in every window they fall in, repeated in the ground.
 ``rail_roughness``
     Random rail-head roughness over the whole track, wavelengths 0.02-2 m,
     one-sided PSD ``S = S0 n^-slope``.  Parameters ``psd_level_m3`` (S0 at

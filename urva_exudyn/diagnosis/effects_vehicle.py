@@ -21,7 +21,7 @@ from .model import NONE, Effect, Parameter, record_key
 from .roughness import estimate_roughness
 
 __all__ = ["ROUGHNESS_SEED", "ROUGHNESS_PERIOD_M", "FADE_M", "FLAT_PROBE_DEPTH_M", "FLAT_PROBE_STEP_M",
-           "FLAT_PROBE_REACH_M", "FLAT_PROBE_HALVINGS", "FLAT_MIN_SCORE",
+           "FLAT_PROBE_REACH_M", "FLAT_PROBE_HALVINGS", "FLAT_PROBE_FINE_M", "FLAT_MIN_SCORE",
            "GROUP_GAP_M", "WheelFlat", "RailRoughness", "OtherWheels", "wheel_groups", "delayed"]
 
 ROUGHNESS_SEED = 1
@@ -40,6 +40,10 @@ FLAT_PROBE_DEPTH_M = 3e-4
 FLAT_PROBE_STEP_M = 0.02
 FLAT_PROBE_REACH_M = 0.04
 FLAT_PROBE_HALVINGS = 3
+#: then again at the depth of the fitted runs' profiled sizes (where the flat best fits the residual
+#: depends on its depth by some millimetres): this step, twice this reach either side, one halving
+#: (resolution 1.25 mm): 7 pass-bys a run
+FLAT_PROBE_FINE_M = 0.0025
 #: a run's impacts count as seen when the folded (residual / noise)^2 of the best phase, averaged over
 #: the passes over it, reaches this (a 5-sigma peak per pass; white noise alone gives some 10-20 at the
 #: best of a few hundred phases); below it, in a simulated span shorter than a wheel turn, the run's flat is
@@ -74,12 +78,14 @@ class WheelFlat(Effect):
        the residual is that of the two together, not of the flat.  So the
        centre is searched around the peak (:data:`FLAT_PROBE_REACH_M`) with
        the model itself: a flat of :data:`FLAT_PROBE_DEPTH_M` simulated at
-       trial centres, each compared with the residual on all the run's channels
-       with its size profiled out
+       trial centres, each compared with the residual on the vehicle channels
+       (all ground channels without them: a soil effect, also unmodelled,
+       leaves its own residual in the ground) with its size profiled out
        (:func:`~urva_exudyn.diagnosis.locate.amplitude_misfit`, the white-noise
        likelihood), every :data:`FLAT_PROBE_STEP_M`, then the step halved
-       around the least misfit (:func:`~urva_exudyn.diagnosis.locate.scanned_minima`;
-       11 pass-bys a run).
+       around the least misfit (:func:`~urva_exudyn.diagnosis.locate.scanned_minima`),
+       then again within :data:`FLAT_PROBE_FINE_M` at the depth of the
+       fitted runs' profiled sizes (18 pass-bys a run).
 
     The profiled sizes of the fitted runs (their median, times the probe's
     depth) start the depth's fit (:attr:`depth_start_m`); the held-out runs'
@@ -151,26 +157,30 @@ class WheelFlat(Effect):
             if score < FLAT_MIN_SCORE and end - start < period - 0.2:
                 x = end + 0.1       # nothing seen in a span shorter than a turn: the flat strikes after it
             else:
-                seen[i] = (float(x), res)
+                seen[i] = (float(x), res, res.vehicle or res.ground)
             phases[model.run.name] = float(x)
-        sizes = {}
-        if seen:
-            found = self._probed_centres(ev, seen)
-            for i, (x, _, amplitude) in found.items():
-                phases[ev.models[i].run.name] = float(x)
-                sizes[i] = amplitude
-        fitted = [sizes[i] for i in fit_runs if sizes.get(i, 0.0) > 0.0]
         depth = None
-        if fitted:
+        if seen:
             lo, hi = self.parameters[0].lower, self.parameters[0].upper
-            depth = float(min(hi, max(lo, FLAT_PROBE_DEPTH_M * float(np.median(fitted)))))
+            found = self._probed_centres(ev, seen, FLAT_PROBE_DEPTH_M, FLAT_PROBE_STEP_M, FLAT_PROBE_REACH_M,
+                                         FLAT_PROBE_HALVINGS)
+            fitted = [found[i][2] for i in fit_runs if i in found and found[i][2] > 0.0]
+            if fitted:
+                depth = float(min(hi, max(lo, FLAT_PROBE_DEPTH_M * float(np.median(fitted)))))
+                seen = {i: (found[i][0], res, channels) for i, (_, res, channels) in seen.items()}
+                found = self._probed_centres(ev, seen, depth, FLAT_PROBE_FINE_M, 2 * FLAT_PROBE_FINE_M, 1)
+                fitted = [found[i][2] for i in fit_runs if i in found and found[i][2] > 0.0]
+                if fitted:
+                    depth = float(min(hi, max(lo, depth * float(np.median(fitted)))))
+            for i, (x, _, _) in found.items():
+                phases[ev.models[i].run.name] = float(x)
         return dataclasses.replace(self, phases_x_m=phases, depth_start_m=depth)
 
     @staticmethod
-    def _probed_centres(ev, seen):
-        """Run index -> (centre, misfit, size) of the probe flat that best explains the residual near
-        the folded peak (class docstring, step 2)."""
-        values = {"depth_m": FLAT_PROBE_DEPTH_M, "impact_offset_m": 0.0}
+    def _probed_centres(ev, seen, depth_m, step_m, reach_m, halvings):
+        """Run index -> (centre, misfit, size) of the probe flat of ``depth_m`` that best explains the
+        residual near ``seen``'s centres (class docstring, step 2)."""
+        values = {"depth_m": depth_m, "impact_offset_m": 0.0}
 
         def evaluate(points):
             models = ev.models
@@ -179,15 +189,15 @@ class WheelFlat(Effect):
             ev.prefetch(probe, values, list(points))
             out = {}
             for i in points:
-                res = seen[i][1]
-                a, _ = ev.aligned(probe, values, i)
-                change = {c: np.interp(res.time_s, a.time_s, a.sim[c]) - res.base[c] for c in res.residual
-                          if c in a.sim}
-                out[i] = amplitude_misfit(res, change)
+                _, res, channels = seen[i]
+                a, _ = ev.aligned(probe, values, i)     # the measurement aligned with the probe, as in a gap
+                base = {c: np.interp(a.time_s, res.time_s, res.base[c]) for c in channels}
+                out[i] = amplitude_misfit({c: a.meas[c] - base[c] for c in channels},
+                                          {c: a.sim[c] - base[c] for c in channels}, res.noise)
             return out
 
-        return scanned_minima(evaluate, {i: x for i, (x, _) in seen.items()}, step_m=FLAT_PROBE_STEP_M,
-                                reach_m=FLAT_PROBE_REACH_M, halvings=FLAT_PROBE_HALVINGS)
+        return scanned_minima(evaluate, {i: x for i, (x, _, _) in seen.items()}, step_m=step_m, reach_m=reach_m,
+                              halvings=halvings)
 
     def first_impact_x_m(self, model) -> float:
         """The located (or given) centre of a run's first impact, m along the track.

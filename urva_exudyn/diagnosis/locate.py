@@ -251,8 +251,8 @@ def delay_correlation(res: RunResidual, channels, delays_s) -> np.ndarray:
     return out / len(channels)
 
 
-def amplitude_misfit(res: RunResidual, change) -> tuple[float, float]:
-    """Whitened misfit of the residual by a model change scaled by its best non-negative amplitude.
+def amplitude_misfit(residual, change, noise) -> tuple[float, float]:
+    """Whitened misfit of a residual by a model change scaled by its best non-negative amplitude.
 
     With ``d`` the residual and ``u`` the change (both over each channel's
     noise level, all channels of ``change`` together), the least-squares
@@ -263,11 +263,12 @@ def amplitude_misfit(res: RunResidual, change) -> tuple[float, float]:
 
     Parameters
     ----------
-    res : RunResidual
-        The run's residual.
+    residual : mapping of str to numpy.ndarray
+        Channel name -> measured minus base model (the channel's quantity).
     change : mapping of str to numpy.ndarray
-        Channel name -> the effect's change of the model (effect minus base model) on ``res.time_s``,
-        in the channel's quantity.
+        Channel name -> the effect's change of the model (effect minus base model) on the same samples.
+    noise : mapping of str to float
+        Channel name -> its noise level (the channel's quantity).
 
     Returns
     -------
@@ -277,8 +278,8 @@ def amplitude_misfit(res: RunResidual, change) -> tuple[float, float]:
     """
     dd = du = uu = 0.0
     for name, u in change.items():
-        sigma = res.noise[name]
-        d = np.asarray(res.residual[name], dtype=float) / sigma
+        sigma = noise[name]
+        d = np.asarray(residual[name], dtype=float) / sigma
         u = np.asarray(u, dtype=float) / sigma
         dd += float(d @ d)
         du += float(d @ u)
