@@ -17,7 +17,7 @@ step, which the roughness estimate from the fitted runs becomes, predicts the he
 (held-out gap 0.61 dB from 2.62 dB).  The exact flat model tells them apart only at each run's own
 flat centre: located at the folded residual peak, the centres were 1.4-4 cm off (the residual of a
 flat striking at the step peaks where flat and step meet), and the flat left 0.81 dB; located with
-the model (a probe flat scanned around the peak), they are within 2.1 mm and the flat leaves 0.14 dB
+the model (a probe flat scanned around the peak), they are within 2.5 mm and the flat leaves 0.09 dB
 (depth 0.230 mm against 0.239 mm).
 """
 from __future__ import annotations

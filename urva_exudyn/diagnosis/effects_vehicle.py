@@ -80,7 +80,9 @@ class WheelFlat(Effect):
        the model itself: a flat of :data:`FLAT_PROBE_DEPTH_M` simulated at
        trial centres, each compared with the residual on the vehicle channels
        (all ground channels without them: a soil effect, also unmodelled,
-       leaves its own residual in the ground) with its size profiled out
+       leaves its own residual in the ground), the measurement aligned with
+       the probe as in a gap (a run with a large unmodelled impact is aligned
+       with the base model a fraction of a sample off), with its size profiled out
        (:func:`~urva_exudyn.diagnosis.locate.amplitude_misfit`, the white-noise
        likelihood), every :data:`FLAT_PROBE_STEP_M`, then the step halved
        around the least misfit (:func:`~urva_exudyn.diagnosis.locate.scanned_minima`),
