@@ -99,12 +99,13 @@ def test_padded_record_is_zero_outside_the_simulated_samples():
     assert padded_record(rec, 0.1, t[-1]) is rec
 
 
-@pytest.mark.slow          # waits for the connection's 10 s timeout
-def test_an_unreachable_dask_scheduler_is_an_input_error_naming_it():
+def test_an_unreachable_dask_scheduler_is_an_input_error_naming_it(monkeypatch):
     from pathlib import Path
 
     from urva_exudyn.diagnosis.evaluator import Evaluator
     from urva_exudyn.errors import InputError
     from urva_exudyn.measurement import Measurement
+    from urva_exudyn.sweeps import executors
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 1.0)     # the default 10 s, waited in vain
     with pytest.raises(InputError, match="--scheduler"):
         Evaluator(Measurement(Path("."), ()), None, scheduler="tcp://127.0.0.1:9")

@@ -62,28 +62,33 @@ def _flat_campaign(folder, scenario, vehicle=True):
     return write_campaign(folder, scenario, truth, vehicle=vehicle)
 
 
-@pytest.mark.parametrize("vehicle", [True, False], ids=["axle_box", "ground_only"])
-def test_wheel_flat_impacts_are_located_in_each_runs_own_residual(tmp_path, vehicle):
-    from effects_campaign import model_scenario
-    from urva_exudyn.diagnosis.fit import Evaluator, split_runs
-    from urva_exudyn.measurement import read_measurement
-    scenario = model_scenario(**{"simulation.duration_s": 0.3})
-    ev = Evaluator(read_measurement(_flat_campaign(tmp_path / "m", scenario, vehicle)), scenario, workers=1)
-    e = effect("wheel_flat").prepared(ev, split_runs(ev.runs)[0])
-    located = {ev.runs[i].conditions.speed_m_s: e.phases_x_m[ev.runs[i].name] for i in range(len(ev.runs))}
-    # the flat's centre, searched with the model around the folded residual peak (2.5 mm resolution)
+def _assert_flat_located(ev, e):
+    """Each run's flat centre, searched with the model around the folded residual peak (2.5 mm
+    resolution), and the depth that starts the fit."""
+    located = {run.conditions.speed_m_s: e.phases_x_m[run.name] for run in ev.runs}
     for speed, x in FIRST_IMPACT_X_M.items():
         assert abs(x - located[speed]) <= 0.005, (speed, located)
     assert e.depth_start_m == pytest.approx(FLAT_DEPTH_M, rel=0.3)
 
 
+def test_wheel_flat_impacts_are_located_in_each_runs_own_residual_with_ground_sensors_only(tmp_path):
+    from effects_campaign import model_scenario
+    from urva_exudyn.diagnosis.fit import Evaluator, split_runs
+    from urva_exudyn.measurement import read_measurement
+    scenario = model_scenario(**{"simulation.duration_s": 0.3})
+    ev = Evaluator(read_measurement(_flat_campaign(tmp_path / "m", scenario, vehicle=False)), scenario, workers=1)
+    _assert_flat_located(ev, effect("wheel_flat").prepared(ev, split_runs(ev.runs)[0]))
+
+
 @pytest.mark.slow
 def test_wheel_flat_depth_is_shared_and_each_runs_phase_is_its_own(tmp_path):
+    """With an axle-box sensor: located (as with ground sensors only), then fitted."""
     from effects_campaign import fit_on, model_scenario
     scenario = model_scenario(**{"simulation.duration_s": 0.3})
     period = 2 * math.pi * scenario.vehicle.leading_contact.wheel_radius_m
     assert 6.95 + period < 6.874 + 8.33 * 0.3     # the fast run holds two impacts
     fit, std, ev, e = fit_on(_flat_campaign(tmp_path / "m", scenario), scenario, effect("wheel_flat"))
+    _assert_flat_located(ev, e)
     assert abs(fit.parameters["depth_m"] - FLAT_DEPTH_M) <= 3 * std["depth_m"], (fit.parameters, std)
     assert fit.parameters["depth_m"] == pytest.approx(FLAT_DEPTH_M, rel=0.1)
     step = scenario.conditions.step_position_m

@@ -12,7 +12,10 @@ from ..errors import InputError
 from ..processes import Outcome, error_text, run_tasks
 from .spec import RESERVED_COLUMNS, Case, SweepSpec, resolve_function
 
-__all__ = ["run_local", "connect", "run_dask"]
+__all__ = ["run_local", "CONNECT_TIMEOUT_S", "connect", "run_dask"]
+
+#: how long :func:`connect` waits for a Dask scheduler by default, in s
+CONNECT_TIMEOUT_S = 10.0
 
 # -- running one case (in the worker) ------------------------------------------
 
@@ -99,7 +102,7 @@ def _outcome(future) -> dict:
         return _failed(f"{error_text(exc)} (the worker died: out of memory?)")
 
 
-def connect(scheduler: str, timeout_s: float = 10.0):
+def connect(scheduler: str, timeout_s: float | None = None):
     """A ``dask.distributed.Client`` for a running scheduler; an InputError naming the address
     when dask is not installed or the scheduler cannot be reached within ``timeout_s``.
 
@@ -108,7 +111,7 @@ def connect(scheduler: str, timeout_s: float = 10.0):
     scheduler : str
         The scheduler address, e.g. ``tcp://host:8786``.
     timeout_s : float, optional
-        How long to wait for the scheduler, in s.
+        How long to wait for the scheduler, in s (default :data:`CONNECT_TIMEOUT_S`).
 
     Returns
     -------
@@ -129,6 +132,8 @@ def connect(scheduler: str, timeout_s: float = 10.0):
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise InputError("must be a scheduler address like tcp://host:8786", field="--scheduler",
                          value=scheduler)
+    if timeout_s is None:
+        timeout_s = CONNECT_TIMEOUT_S
     try:
         return Client(scheduler, timeout=timeout_s, set_as_default=False)
     except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError for a bad address

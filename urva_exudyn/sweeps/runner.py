@@ -106,7 +106,7 @@ def _sigterm_as_interrupt():
 
 
 def run_sweep(sweep_path: str | Path, *, scheduler: str | None = None, workers: int | None = None,
-          quiet: bool = False, scheduler_timeout_s: float = 10.0) -> SweepResult:
+          quiet: bool = False, scheduler_timeout_s: float | None = None) -> SweepResult:
     """Run (or resume) the sweep of a sweep file; see the module doc for the file and the outputs.
 
     ``scheduler``: a Dask scheduler address (``tcp://host:port``); None: a local process pool of
@@ -127,7 +127,8 @@ def run_sweep(sweep_path: str | Path, *, scheduler: str | None = None, workers: 
     quiet : bool, optional
         No progress bar.
     scheduler_timeout_s : float, optional
-        How long to wait for the Dask scheduler, in s.
+        How long to wait for the Dask scheduler, in s (default
+        :data:`urva_exudyn.sweeps.executors.CONNECT_TIMEOUT_S`).
 
     Returns
     -------
