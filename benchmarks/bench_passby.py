@@ -8,7 +8,9 @@ resident set, Exudyn's C++ memory and the imports included):
 1. the all-fine reference pass-by (default scenario, 1 mm x 5 mm step,
    10 m/s, dt = 2e-5 s throughout) for urva-exudyn and for the numpy/scipy
    generalized-alpha baseline (``baseline_passby.py``), with the agreement of
-   their peaks;
+   their peaks; and the floor of the project's route, Exudyn integrating the
+   same track alone with the same steps, without vehicle or contact
+   (:func:`track_alone`);
 2. the cost against the track length, 15 to 160 sleepers (longer settle
    distances), with the default steps, on the full track and with the track
    window (``simulation.track_window_m = 6``);
@@ -48,6 +50,54 @@ def measured(function, overrides: list[str], repeat: int):
     return result, statistics.median(rates), statistics.median(per_step), peak_memory_mib(function, overrides)
 
 
+def track_alone(scenario):
+    """The floor of this route: Exudyn integrating the reference pass-by's track alone, no contact.
+
+    The same ANCF track (``build_track``, same supports and dampers) and the
+    same generalized-alpha settings, time step and number of steps as the
+    pass-by, with a ballast force sensor per support as there; each contact
+    wheel's static load is a constant coordinate load on the rail node nearest
+    to its start, and there is neither vehicle nor Python callback.  Any contact
+    implementation on this route costs at least this per step.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        ``cpu_time_s`` (of ``SolveDynamic``), ``time_s`` (start and end) and ``info["steps"]``.
+    """
+    import time
+    import types
+
+    import exudyn as exu
+    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate, SensorObject
+
+    from urva_exudyn.passby import dynamic_settings
+    from urva_exudyn.passby_plan import plan_of_scenario, resolve_coarse_time_step
+    from urva_exudyn.track import build_track, new_system
+    from urva_exudyn.vehicle import static_solution
+
+    settings = resolve_coarse_time_step(scenario.simulation, scenario.track, scenario.soil_model.frequency_max_hz)
+    geometry, vehicle, _, _ = plan_of_scenario(scenario, settings, None, None)
+    container, mbs = new_system()
+    model = build_track(mbs, geometry.track, loss_factor_frequency_hz=settings.loss_factor_frequency_hz)
+    loads = static_solution(vehicle).loads_n
+    for body in vehicle.contact_bodies:
+        node = int(np.argmin(np.abs(model.node_x_m - (geometry.x_reference_start_m + body.x_m))))
+        marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=model.rail_nodes[node], coordinate=1))
+        mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=-loads[body.name]))
+    for b in model.ballast_connectors:
+        if b is not None:
+            mbs.AddSensor(SensorObject(objectNumber=b, storeInternal=True, writeToFile=False,
+                                       outputVariableType=exu.OutputVariableType.Force))
+    mbs.Assemble()
+    run = dynamic_settings(geometry.end_time_s, settings.time_step_s)
+    started = time.process_time()
+    mbs.SolveDynamic(run)
+    cpu = time.process_time() - started
+    return types.SimpleNamespace(cpu_time_s=cpu, time_s=np.array([0.0, run.timeIntegration.endTime]),
+                                 info={"steps": int(run.timeIntegration.numberOfSteps)})
+
+
 def peak_memory_mib(function, overrides: list[str]) -> float:
     """Peak resident memory (MiB) of a child process that imports the package and runs the case once."""
     child = subprocess.run([sys.executable, __file__, "--memory-of", function.__name__, json.dumps(overrides)],
@@ -56,7 +106,7 @@ def peak_memory_mib(function, overrides: list[str]) -> float:
 
 
 def _memory_child(name: str, overrides: list[str]) -> None:
-    function = {"simulate": simulate, "baseline_passby": baseline_passby}[name]
+    function = {"simulate": simulate, "baseline_passby": baseline_passby, "track_alone": track_alone}[name]
     function(load_scenario(None, overrides))
     # VmHWM, not ru_maxrss: Linux keeps ru_maxrss across fork and exec, so a child would report its parent's peak
     status = Path("/proc/self/status")
@@ -93,6 +143,9 @@ def main() -> None:
               ours_peak, f"ratio to baseline {ours_rate / base_rate:.2f}"))
     print(row("reference, all fine: numpy baseline", ours.info["sleepers"], len(base.time_s) - 1, base_rate,
               base_step, base_peak, "1.00"))
+    floor, floor_rate, floor_step, floor_peak = measured(track_alone, REFERENCE_ALL_FINE, args.repeat)
+    print(row("reference, all fine: Exudyn track alone, no contact (floor)", ours.info["sleepers"],
+              floor.info["steps"], floor_rate, floor_step, floor_peak, f"ratio to baseline {floor_rate / base_rate:.2f}"))
     worst = max(abs(np.max(np.abs(ours.bodies["motor_wheel"].acceleration_m_s2))
                     / np.max(np.abs(base.motor_acceleration_m_s2)) - 1),
                 abs(ours.wheel("tyre").force_n.max() / base.contact_force_n[0].max() - 1),
@@ -122,7 +175,8 @@ def main() -> None:
     print()
     print(f"peaks, urva-exudyn against the baseline (all fine): worst {100 * worst:.3f} % (limit 0.5 %)")
     print(f"equal steps: urva-exudyn / baseline = {ours_rate / base_rate:.2f} (target <= 0.5: "
-          f"{'met' if ours_rate <= 0.5 * base_rate else 'NOT met'})")
+          f"{'met' if ours_rate <= 0.5 * base_rate else 'NOT met'}); the Exudyn track alone, without contact: "
+          f"{floor_rate / base_rate:.2f}")
     if 20 in per_step and 80 in per_step:
         ratio = per_step[80] / per_step[20]
         print(f"track window: us per step for 80 sleepers / 20 sleepers = {ratio:.2f} (target <= 1.3: "

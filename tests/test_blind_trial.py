@@ -11,14 +11,15 @@ crime, apart from noise, time origin and the roughness realisation): these tests
 diagnosis, not the model.
 
 The flat case is the hard one: on these short records (0.12 s, 0.67-1.0 m of travel, shorter
-than 2 pi R = 2.14 m) each run holds one impact, and with this seed the flat first strikes 0.3 mm
-before the step, in every run (the trial draws one phase per case), so that a dip in the rail at the
-step, which the roughness estimate from the fitted runs becomes, predicts the held-out runs too
-(held-out gap 0.61 dB from 2.62 dB).  The exact flat model tells them apart only at each run's own
-flat centre: located at the folded residual peak, the centres were 1.4-4 cm off (the residual of a
-flat striking at the step peaks where flat and step meet), and the flat left 0.81 dB; located with
-the model (a probe flat scanned around the peak), they are within 2.5 mm and the flat leaves 0.09 dB
-(depth 0.230 mm against 0.239 mm).
+than 2 pi R = 2.14 m) each run holds one impact.  The trial now draws each run's phase on its own
+(within 0.2 m of the step), as a real flat strikes.  When it drew one phase per case, this seed's
+flat first struck 0.3 mm before the step in every run, so that a dip in the rail at the step, which
+the roughness estimate from the fitted runs becomes, predicted the held-out runs too (held-out gap
+0.61 dB from 2.62 dB); the exact flat model told them apart only at each run's own flat centre:
+located at the folded residual peak, the centres were 1.4-4 cm off (the residual of a flat striking
+at the step peaks where flat and step meet), and the flat left 0.81 dB; located with the model (a
+probe flat scanned around the peak), they were within 2.5 mm and the flat left 0.09 dB (depth
+0.230 mm against 0.239 mm).  With a phase per run the flat is named as well.
 """
 from __future__ import annotations
 

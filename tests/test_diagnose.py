@@ -131,8 +131,22 @@ def test_soil_layer_is_one_layer_over_the_base_soil():
     assert (base.c_s_m_s, base.c_p_m_s, base.loss_factor) == (soil.c_s_m_s, soil.c_p_m_s, soil.loss_factor)
 
 
-def _fit(name, held):
-    return EffectFit(name, "soil", {}, {}, 4.0, held, 4.0, held, 1)
+def _fit(name, held, stage="soil"):
+    return EffectFit(name, stage, {}, {}, 4.0, held, 4.0, held, 1)
+
+
+def test_an_effect_wins_only_when_no_effect_at_another_stage_explains_the_gap_within_the_threshold():
+    from urva_exudyn.diagnosis.fit import stage_ambiguity
+    none = _fit("none", 4.0, "none")
+    rivals = [none, _fit("soil_layer", 2.0), _fit("track_stiffness", 2.5, "track")]
+    _, winner, threshold = decide(rivals, 4.0, noise_db=0.3)
+    assert threshold == pytest.approx(0.8) and winner == "none"
+    best, rival = stage_ambiguity(rivals, threshold)
+    assert (best.effect, rival.effect) == ("soil_layer", "track_stiffness")
+    clear = [none, _fit("soil_layer", 2.0), _fit("track_stiffness", 3.0, "track")]
+    assert decide(clear, 4.0, noise_db=0.3)[1] == "soil_layer" and stage_ambiguity(clear, 0.8) is None
+    same_stage = [none, _fit("soil_layer", 2.0), _fit("soil_damping", 2.1)]     # one stage: named
+    assert decide(same_stage, 4.0, noise_db=0.3)[1] == "soil_layer"
 
 
 def test_none_wins_when_no_effect_shrinks_the_heldout_gap_by_the_threshold():

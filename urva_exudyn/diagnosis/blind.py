@@ -5,8 +5,9 @@ For each case (:func:`generate_case`):
 1. an effect is drawn at random from the catalogue or ``none`` (or given),
    with random parameters from its *draw range* (:data:`DRAW`: inside the
    fit bounds, away from the null effect, e.g. a stiffness factor at least
-   1.4 away from 1; for ``other_wheels`` spacings the short record can show);
-   ``rail_roughness`` gets a random realisation seed, one rail for all four
+   1.4 away from 1; for ``other_wheels`` a tram's bogie pitch, 8-15 m, which
+   only records that cover it show; for ``wheel_flat`` a phase per run), or
+   given (``values``); ``rail_roughness`` gets a random realisation seed, one rail for all four
    runs (the diagnosis does not know it: it estimates the realisation from the
    fitted runs);
 2. the four standard runs (:data:`STANDARD_RUNS`: 5.56 and 8.33 m/s x tyre
@@ -40,8 +41,9 @@ Two options make the campaigns less kind:
   not be pinned on an effect).  The truth records the errors.
 * ``realistic=True`` (:data:`REALISTIC`): whole-vehicle records (the
   vehicle from :data:`REALISTIC_SETTLE_S` before the leading wheel meets the
-  step to :data:`REALISTIC_DECAY_S` after the trailing one has left it, the
-  records then cut by a random 0-0.2 s at the start), sensor noise of
+  step to :data:`REALISTIC_DECAY_S` after the trailing one has left it, and
+  after the further wheel groups of a hidden ``other_wheels``,
+  :meth:`~urva_exudyn.diagnosis.model.Effect.trailing_s`; the records then cut by a random 0-0.2 s at the start), sensor noise of
   1-2 % of each channel's peak, a slow drift on the ground channels (a
   random walk low-passed below 1 Hz, 3 % of the channel's peak), written at
   4096 Hz with time stamps printed to 1 us.
@@ -59,12 +61,32 @@ from ..errors import InputError
 from .effects import CATALOGUE, EFFECTS, RailRoughness, virtual_effect
 from .model import RunModel
 
-__all__ = ["STANDARD_RUNS", "TRIAL_OVERRIDES", "RATE_HZ", "NOISE_FRACTION", "MODES", "REALISTIC_SETTLE_S",
+__all__ = ["STANDARD_RUNS", "run_name", "TRIAL_OVERRIDES", "RATE_HZ", "NOISE_FRACTION", "MODES", "REALISTIC_SETTLE_S",
            "REALISTIC_DECAY_S", "REALISTIC_RATE_HZ", "REALISTIC_NOISE", "REALISTIC_DRIFT", "FORM_ERROR_RANGE", "DRAW",
            "SENSORS", "sensors_for", "model_form_scenario", "realistic_scenario", "virtual_campaign", "CaseResult",
            "TrialResult", "generate_case", "blind_trial"]
 
 STANDARD_RUNS = ((5.56, 1.45e8), (5.56, 1.3e7), (8.33, 1.45e8), (8.33, 1.3e7))
+
+
+def run_name(speed_m_s: float, tyre_stiffness_n_per_m: float) -> str:
+    """The name of a standard run in a virtual campaign (its folder's name).
+
+    Parameters
+    ----------
+    speed_m_s : float
+        The run's speed, m/s.
+    tyre_stiffness_n_per_m : float
+        Its tyre stiffness, N/m.
+
+    Returns
+    -------
+    str
+        ``run_v<speed>_kt<stiffness in MN/m>MN``.
+    """
+    return f"run_v{speed_m_s:g}_kt{tyre_stiffness_n_per_m / 1e6:g}MN"
+
+
 #: short records: the leading wheel only (settle 0.3 m, 0.12 s), time step 1e-4 s (resolves 500 Hz,
 #: 1/20 of the contact time at 8.33 m/s)
 TRIAL_OVERRIDES = {"simulation.settle_distance_m": 0.3, "simulation.duration_s": 0.12,
@@ -94,9 +116,11 @@ def _away_from_one(rng, a=1.4, b=2.0):
 #: random parameters of each effect for the trial (inside the fit bounds, away from the null effect)
 DRAW = {
     "none": lambda rng: {},
-    # impact_x_m: where the flat first meets the rail, m from the step (a truth, not a fitted
-    # parameter: the diagnosis locates each run's phase; see effects.virtual_effect)
-    "wheel_flat": lambda rng: {"depth_m": _log_uniform(rng, 2e-4, 8e-4), "impact_x_m": rng.uniform(-0.2, 0.2)},
+    # impact_x_m: run name -> where the flat first meets the rail in that run, m from the step (a truth,
+    # not a fitted parameter: each run's phase is its own, and the diagnosis locates it; see
+    # effects.virtual_effect)
+    "wheel_flat": lambda rng: {"depth_m": _log_uniform(rng, 2e-4, 8e-4),
+                               "impact_x_m": {run_name(*r): float(rng.uniform(-0.2, 0.2)) for r in STANDARD_RUNS}},
     "rail_roughness": lambda rng: {"psd_level_m3": _log_uniform(rng, 3e-8, 1e-7), "slope": rng.uniform(2.5, 3.5)},
     "voided_sleeper": lambda rng: {"sleeper_offset": float(rng.integers(-1, 2)), "count": float(rng.integers(1, 5)),
                                    "stiffness_ratio": _log_uniform(rng, 0.03, 0.2), "ballast_gap_m": 0.0},
@@ -190,6 +214,18 @@ def realistic_scenario(scenario):
     return dataclasses.replace(scenario, simulation=sim)
 
 
+def _covering(scenario, effect, values):
+    """The scenario whose record also covers what the effect adds after the modelled vehicle
+    (:meth:`~urva_exudyn.diagnosis.model.Effect.trailing_s`: e.g. a tram's further bogies), when its record
+    ends a decay time after the vehicle (``duration_s`` unset); a fixed duration is kept."""
+    import dataclasses
+    sim = scenario.simulation
+    extra = effect.trailing_s(effect.check(values), scenario.conditions.speed_m_s)
+    if sim.duration_s is not None or extra <= 0:
+        return scenario
+    return dataclasses.replace(scenario, simulation=dataclasses.replace(sim, decay_time_s=sim.decay_time_s + extra))
+
+
 def _drift(rng, n: int, rate_hz: float, amplitude: float) -> np.ndarray:
     """A slow drift: a random walk low-passed below 1 Hz, scaled to ``amplitude`` peak."""
     from .align import band_limit
@@ -249,8 +285,10 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
         sc = scenario.with_conditions(speed_m_s=speed, tyre_stiffness_n_per_m=kt)
         if realistic:
             sc = realistic_scenario(sc)
+        sc = _covering(sc, effect, values)
         sensors = sensors_for(sc, ground_only)
-        placeholder = Run("virtual", folder, sc.conditions, sensors, np.arange(4) / rate,
+        name = run_name(speed, kt)
+        placeholder = Run(name, folder / name, sc.conditions, sensors, np.arange(4) / rate,
                           {s.name: np.zeros(4) for s in sensors})
         rec = effect.apply(RunModel(placeholder, sc), values)
         sim_rate = (rec.time_s.size - 1) / float(rec.time_s[-1] - rec.time_s[0])
@@ -270,7 +308,6 @@ def virtual_campaign(scenario, effect_name: str, values: dict, folder, *, rng, n
         time_s = origin + np.arange(n - cut) / rate
         if realistic:
             time_s = np.round(time_s, 6)                  # printed to 1 us
-        name = f"run_v{speed:g}_kt{kt / 1e6:g}MN"
         write_measurement(folder / name, Run(name, folder / name, sc.conditions, sensors, time_s,
                                              {k: v[cut:n] for k, v in signals.items()}))
         names.append(name)
@@ -391,7 +428,8 @@ class TrialResult:
 
 
 def generate_case(scenario, folder, *, rng, effect_name: str | None = None, noise_fraction: float = NOISE_FRACTION,
-                  mode: str = "inverse", realistic: bool = False, ground_only: bool = False) -> dict:
+                  mode: str = "inverse", realistic: bool = False, ground_only: bool = False,
+                  values: dict | None = None) -> dict:
     """Draw (or take) an effect and parameters, write the virtual measurement and seal the truth.
 
     Parameters
@@ -412,6 +450,9 @@ def generate_case(scenario, folder, *, rng, effect_name: str | None = None, nois
         Realistic records (module docstring).
     ground_only : bool
         Ground sensors only.
+    values : dict, optional
+        The effect's parameters (SI units; default: drawn, :data:`DRAW`); the draw is made either way, so
+        that the random stream does not depend on them.
 
     Returns
     -------
@@ -431,7 +472,8 @@ def generate_case(scenario, folder, *, rng, effect_name: str | None = None, nois
         raise InputError(f"unknown effect (allowed: {', '.join(labels)})", field="effect", value=effect_name)
     if mode not in MODES:
         raise InputError(f"unknown mode (allowed: {', '.join(MODES)})", field="mode", value=mode)
-    values = DRAW[effect_name](rng)
+    drawn = DRAW[effect_name](rng)
+    values = dict(values) if values is not None else drawn
     folder = Path(folder)
     campaign, errors = (model_form_scenario(scenario, rng) if mode == "model_form_error" else (scenario, None))
     virtual_campaign(campaign, effect_name, values, folder / "measurement", rng=rng, noise_fraction=noise_fraction,

@@ -571,6 +571,23 @@ class OtherWheels(Effect):
             signals[s.name] = base.signals[s.name] + values["load_ratio"] * extra
         return dataclasses.replace(base, signals=signals)
 
+    def trailing_s(self, values, speed_m_s):
+        """The last further group's delay behind the modelled vehicle.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            ``spacing_m`` (m) and ``count`` (groups).
+        speed_m_s : float
+            The run's speed, m/s.
+
+        Returns
+        -------
+        float
+            ``count spacing_m / speed``, s.
+        """
+        return int(values["count"]) * values["spacing_m"] / max(speed_m_s, 1e-9)
+
     def derived(self, values, model=None):
         """The further groups' positions behind the modelled vehicle and, for a run, the delay between groups.
 

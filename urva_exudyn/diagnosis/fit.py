@@ -43,7 +43,18 @@ that the measurement's pre-event content alone, taken as noise, would leave
 with a perfect model, and only if it agrees with "where": an effect acting
 on the source is vetoed (:func:`vetoed`) when it makes a sensor that matches
 without it (held-out gap at most ``MATCH_DB``) worse by more than
-``max(VETO_MIN_DB, VETO_RELATIVE x its gap)``.  Otherwise the answer is ``none``.
+``max(VETO_MIN_DB, VETO_RELATIVE x its gap)``; and only if it names a stage of
+the path (:func:`stage_ambiguity`): the best effect acting at another stage
+(source, track, soil) must leave a balanced held-out gap larger by the
+threshold as well.  Otherwise the answer is ``none``, except that two effects
+at different stages within the threshold of each other are accepted
+together when the pair passes the forward selection's rule below.  The stage
+rule was added after a model-form-error campaign (exact Lamb soil, pad,
+ballast and soil speeds 2-4 % off, no effect) was pinned on ``soil_layer``
+(balanced held-out gap 1.71 -> 0.83 dB, at its bounds: 0.3 m, 160 m/s), with
+``soil_damping`` (1.07 dB) and ``track_stiffness`` (1.23 dB) close behind; the
+rule keeps that campaign at ``none`` by a narrow margin (0.40 dB against a
+threshold of 0.5, ``tests/test_blind_trial_cases.py``).
 
 Two effects at once (:func:`forward_selection`): after the winner, the next
 ``COMBINE_CANDIDATES`` effects of the ranking are each fitted on top of it
@@ -158,7 +169,7 @@ from .gap import balanced_gap, noise_gap_db, residual_vector, scalar_gap, sensor
 __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_DB", "VETO_MIN_DB",
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
            "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
-           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db",
+           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity",
            "vetoed", "decide", "rank_effects", "forward_selection"]
 
 MIN_REDUCTION_DB = 0.5
@@ -381,16 +392,20 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
     else:
         unconverged = 0
         best_gap = scalar_gap(ev.gaps(effect, {}, fit_runs))
-    held_gaps = ev.gaps(effect, best_values, heldout_runs)
-    by_sensor = sensor_gaps(held_gaps)
+    held_gaps = _gaps_or_none(ev, effect, best_values, heldout_runs)
+    notes = [f"{unconverged} trial point(s) left out: their pass-by did not converge"] if unconverged else []
+    if held_gaps is None:         # the fitted values lie outside the model for a held-out run: not judged
+        held, balanced = math.inf, math.inf
+        by_sensor = {k: math.inf for k in base["by_sensor"]}
+        notes.append("a held-out run's pass-by did not converge at the fitted values: the effect is not judged")
+    else:
+        held, balanced, by_sensor = scalar_gap(held_gaps), balanced_gap(held_gaps), sensor_gaps(held_gaps)
     fit = EffectFit(effect=effect.name, stage=effect.stage, parameters=best_values,
                     derived=effect.derived(best_values, ev.models[fit_runs[0]]), gap_before=base["fit"],
-                    gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=scalar_gap(held_gaps),
+                    gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=held,
                     evaluations=ev.evaluations - start, heldout_balanced_before=base["balanced"],
-                    heldout_balanced_after=balanced_gap(held_gaps), heldout_by_sensor_before=dict(base["by_sensor"]),
-                    heldout_by_sensor_after=by_sensor,
-                    note=(f"{unconverged} trial point(s) left out: their pass-by did not converge"
-                          if unconverged else ""))
+                    heldout_balanced_after=balanced, heldout_by_sensor_before=dict(base["by_sensor"]),
+                    heldout_by_sensor_after=by_sensor, note="; ".join(notes))
     worse = vetoed(fit)
     if worse:
         veto = f"vetoed: it acts on the source but makes {worse} worse, which matches without it"
@@ -766,9 +781,43 @@ def decide(fits: Sequence[EffectFit], base_heldout: float, noise_db: float) -> t
     threshold = threshold_db(base_heldout, noise_db)
     ranked = sorted(fits, key=lambda f: f.decision_after)
     best = next((f for f in ranked if f.effect != "none" and not f.vetoed), None)
-    if best is None or best.decision_before - best.decision_after < threshold:
+    if (best is None or best.decision_before - best.decision_after < threshold
+            or stage_ambiguity(fits, threshold) is not None):
         best = next(f for f in fits if f.effect == "none")
     return [best] + [f for f in ranked if f is not best], best.effect, threshold
+
+
+def stage_ambiguity(fits: Sequence[EffectFit], threshold: float) -> tuple[EffectFit, EffectFit] | None:
+    """The best effect and its rival at another stage of the path, when the best passes the threshold
+    against ``none`` but not against that rival; else None.
+
+    "Which" must name a stage of the path (source, track, soil): when the best effect acting at
+    another stage leaves a sensor-balanced held-out gap within ``threshold`` of the best's, the data
+    do not tell the stages apart, and the gap is not pinned on one of them (:func:`rank_effects`
+    then accepts the two only together, as a pair that passes the forward selection's rule).  A
+    model-form error of the base model (stiffnesses a few per cent off, another soil law) is shrunk
+    partly by effects at every stage alike; a real effect is explained far better at its own stage.
+
+    Parameters
+    ----------
+    fits : sequence of EffectFit
+        The fits, ``none`` among them.
+    threshold : float
+        The decision's threshold, dB.
+
+    Returns
+    -------
+    (EffectFit, EffectFit) or None
+        (best, rival) when ambiguous.
+    """
+    ranked = sorted((f for f in fits if f.effect != "none" and not f.vetoed), key=lambda f: f.decision_after)
+    if not ranked or ranked[0].decision_before - ranked[0].decision_after < threshold:
+        return None
+    best = ranked[0]
+    rival = next((f for f in ranked[1:] if f.stage != best.stage), None)
+    if rival is None or rival.decision_after - best.decision_after >= threshold:
+        return None
+    return best, rival
 
 
 def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects: Mapping[str, Effect],
@@ -834,6 +883,12 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
     return Combination(tuple(accepted), tuple(steps), tuple(tried), second_threshold)
 
 
+def _none_first(fits: Sequence[EffectFit]) -> list[EffectFit]:
+    """The fits with ``none`` first, the others by their decision's held-out gap."""
+    none = next(f for f in fits if f.effect == "none")
+    return [none] + sorted((f for f in fits if f is not none), key=lambda f: f.decision_after)
+
+
 def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
                  max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, progress=None,
                  combine: bool = True, candidates: int | None = COMBINE_CANDIDATES) -> Ranking:
@@ -879,13 +934,24 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
         if progress is not None:
             progress.update(1)
     ranked, winner, threshold = decide(fits, base["balanced"], noise)
-    if winner != "none":
+    ambiguous = stage_ambiguity(fits, threshold)
+    if ambiguous is not None and combine:
+        # the two stages together: the best, then its rival tried first on top of it
+        best, rival = ambiguous
+        ranked = [best, rival] + [f for f in ranked if f is not best and f is not rival]
+    if winner != "none" or (ambiguous is not None and combine):
         top = ranked[0]
         std = parameter_uncertainty(ev, prepared[top.effect], top.parameters, fit_runs)
         ranked[0] = EffectFit(**{**top.__dict__, "uncertainty": std})
     combination = (forward_selection(ev, ranked, prepared, fit_runs, held_runs, threshold, noise,
                                      max_evaluations=max_evaluations, candidates=candidates)
                    if combine else Combination((ranked[0],) if winner != "none" else (), (), ()))
+    if ambiguous is not None and combine:
+        if len(combination.effects) == 2:
+            winner = ranked[0].effect                  # accepted as a pair across the two stages
+        else:
+            ranked, winner = _none_first(ranked), "none"
+            combination = Combination((), combination.steps[:1], combination.tried, combination.threshold_db)
     names = tuple(ev.runs[i].name for i in fit_runs), tuple(ev.runs[i].name for i in held_runs)
     return Ranking(tuple(ranked), winner, threshold, noise, names[0], names[1], set(fit_runs) == set(held_runs),
                    prepared, combination)

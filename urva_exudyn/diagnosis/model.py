@@ -597,6 +597,26 @@ class Effect:
         """
         return {}
 
+    def trailing_s(self, values: Mapping[str, float], speed_m_s: float) -> float:
+        """How long the effect's excitation outlasts the modelled vehicle's (s; default 0).
+
+        A record meant to cover the whole vehicle plus its decay (a virtual campaign's,
+        :mod:`~urva_exudyn.diagnosis.blind`) is made longer by this.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            Parameter values (SI units).
+        speed_m_s : float
+            The run's speed, m/s.
+
+        Returns
+        -------
+        float
+            Seconds after the modelled vehicle's last wheel leaves the step.
+        """
+        return 0.0
+
     def record_key(self, values: Mapping[str, float]) -> tuple:
         """The cache key of the effect at ``values``.
 

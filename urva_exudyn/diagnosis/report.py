@@ -29,7 +29,7 @@ import numpy as np
 from .align import DEFAULT_BAND_HZ
 from .effects import CATALOGUE, EFFECTS
 from .model import NONE, OnTop
-from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, rank_effects
+from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, rank_effects, stage_ambiguity
 from .gap import DEFAULT_BANDS_HZ, GapMap, gap_map, plot_gap_map
 
 __all__ = ["Diagnosis", "diagnose", "verdict_text", "write_diagnosis", "plot_overlay", "markdown_report",
@@ -237,7 +237,16 @@ def verdict_text(d: Diagnosis) -> str:
     text = f"The gap ({d.where.gap:.2f} dB over all runs) lies in {cells}. Along the path: {d.where.path['verdict']}."
     best = r.fits[0]
     text += f" {d.where.silent_text[0].upper()}{d.where.silent_text[1:]}."
-    if r.winner == "none":
+    ambiguous = stage_ambiguity(r.fits, r.threshold_db)
+    if r.winner == "none" and ambiguous is not None:
+        first, rival = ambiguous
+        text += (f" {first.effect} ({first.stage}) and {rival.effect} ({rival.stage}) both shrink the held-out gap "
+                 f"(sensor-balanced: {first.decision_before:.2f} -> {first.decision_after:.2f} and "
+                 f"{rival.decision_after:.2f} dB), within the threshold of {r.threshold_db:.2f} dB of each other, "
+                 "and not as a pair: the gap is not pinned on one stage of the path (a model-form error of the "
+                 "base model, which effects at every stage shrink in part, or effects at both stages); "
+                 "the diagnosis is none.")
+    elif r.winner == "none":
         runner = next((f for f in r.fits if f.effect != "none"), None)
         text += (f" No candidate effect shrinks the held-out gap by the threshold of {r.threshold_db:.2f} dB"
                  + (f" (best: {runner.effect}, {runner.heldout_gap_before:.2f} -> {runner.heldout_gap_after:.2f} dB)"
@@ -382,8 +391,9 @@ def markdown_report(d: Diagnosis, figures) -> str:
               f"Fitted on runs {', '.join(r.fit_runs)}; judged on {', '.join(r.heldout_runs)}"
               + (" (a single run: nothing held out)" if r.heldout_is_fit else "") + ". "
               f"An effect is accepted when it shrinks the held-out gap (sensor-balanced: every sensor weighs "
-              f"the same) by at least {r.threshold_db:.2f} dB, and a source effect only if it makes no "
-              "matching sensor worse.", "",
+              f"the same) by at least {r.threshold_db:.2f} dB, a source effect only if it makes no "
+              "matching sensor worse, and only if the best effect at another stage of the path leaves a gap "
+              "larger by the threshold too (otherwise the two are accepted only together, as a pair).", "",
               "| rank | effect | stage | parameters | gap fitted before -> after (dB) | held-out after (dB) | "
               "held-out balanced after (dB) | note |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
