@@ -10,8 +10,14 @@ every run.  Prints a table: wall time, the time to find the spans and align
 ratio of the wall time to a baseline measured in the same run (the base
 model of the four runs at their whole span, simulated in the same workers).
 
+``--reuse N`` measures instead what the effects' shared parts save: N
+evaluations of ``track_stiffness`` (each a new pass-by of one run, at other
+parameter values) with the soil transfer and the wheel-centre path kept
+between pass-bys (the default), then N with both recomputed, in one process;
+it prints the median time of an evaluation and the ratio.
+
     .venv/bin/python benchmarks/bench_diagnose.py [--effects soil_damping] [--record-s 3.4]
-        [--catalogue soil_damping wheel_flat ...] [--workers 2]
+        [--catalogue soil_damping wheel_flat ...] [--workers 2] [--reuse 5]
 """
 from __future__ import annotations
 
@@ -33,6 +39,8 @@ def main() -> None:
     parser.add_argument("--record-s", type=float, default=3.4)
     parser.add_argument("--settle-s", type=float, default=0.5)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--reuse", type=int, default=0, metavar="N",
+                        help="time N track_stiffness evaluations with and without the kept transfers")
     args = parser.parse_args()
     from urva_exudyn.diagnosis.blind import TRIAL_OVERRIDES, generate_case
     from urva_exudyn.diagnosis.evaluator import Evaluator
@@ -54,6 +62,9 @@ def main() -> None:
         generate_case(campaign, folder, rng=rng, effect_name=name)
         print(f"campaign of {name} made in {time.perf_counter() - started:.0f} s", flush=True)
         measurement = read_measurement(folder / "measurement", base_conditions=scenario.conditions)
+        if args.reuse:
+            reuse_table(measurement, scenario, args.reuse)
+            return
         started = time.perf_counter()
         ev = Evaluator(measurement, scenario, workers=args.workers)
         ev.gaps(NONE, {}, range(len(ev.runs)))
@@ -75,6 +86,40 @@ def main() -> None:
               f"{evals:6d} {lo:5.2f}-{hi:5.2f}")
     median = statistics.median(r[2] for r in rows)
     print(f"median wall time {median:.1f} s (limit {LIMIT_S:.0f} s): {'ok' if median < LIMIT_S else 'TOO SLOW'}")
+
+
+def reuse_table(measurement, scenario, repeats: int) -> None:
+    """Median time of a track_stiffness evaluation of run 0, with the shared parts kept and recomputed."""
+    from urva_exudyn import passby_plan
+    from urva_exudyn.diagnosis.effects import effect
+    from urva_exudyn.diagnosis.evaluator import Evaluator
+    from urva_exudyn.diagnosis.model import NONE
+    from urva_exudyn.soil.propagate import TRANSFERS
+
+    ev = Evaluator(measurement, scenario, workers=1)
+    ev.gaps(NONE, {}, [0])                              # spans, base pass-by, alignment (kept transfers filled)
+    stiffness = effect("track_stiffness")
+    kept_bytes, kept_tables = TRANSFERS.max_bytes, passby_plan.PATH_TABLES_KEPT
+    medians = {}
+    for k, label in enumerate(("kept", "recomputed")):
+        if label == "recomputed":
+            TRANSFERS.max_bytes, passby_plan.PATH_TABLES_KEPT = 0, 0
+            TRANSFERS.clear()
+            passby_plan._PATH_TABLES.clear()
+        times = []
+        for j in range(repeats):
+            values = {"pad_factor": 0.8 + 0.05 * j, "ballast_factor": 1.1 + 0.01 * k}   # always a new pass-by
+            started = time.perf_counter()
+            ev.gaps(stiffness, values, [0])
+            times.append(time.perf_counter() - started)
+        medians[label] = statistics.median(times)
+    TRANSFERS.max_bytes, passby_plan.PATH_TABLES_KEPT = kept_bytes, kept_tables
+    ev.close()
+    span = ev.spans[0].end_s - ev.spans[0].start_s
+    print(f"track_stiffness evaluations of run 0 (span {span:.2f} s), median of {repeats}:")
+    print(f"{'shared parts':14s} {'s per evaluation':>17s} {'ratio':>6s}")
+    for label, value in medians.items():
+        print(f"{label:14s} {value:17.2f} {value / medians['recomputed']:6.2f}")
 
 
 if __name__ == "__main__":

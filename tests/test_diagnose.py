@@ -149,6 +149,55 @@ def test_an_effect_wins_only_when_no_effect_at_another_stage_explains_the_gap_wi
     assert decide(same_stage, 4.0, noise_db=0.3)[1] == "soil_layer"
 
 
+
+@pytest.mark.parametrize("pair_gap, accepted", [(1.0, True), (1.9, False)])
+def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair_gap, accepted):
+    """The stage rule's pair path in rank_effects: the best effect and its rival at another stage are
+    tried as a pair (rival first on top); the pair is the answer if it passes the second threshold,
+    else ``none``.  The fits are given (no model), so this checks the decision, not the physics."""
+    from dataclasses import dataclass
+
+    from urva_exudyn.diagnosis import fit
+    from urva_exudyn.diagnosis.model import Effect, OnTop
+
+    @dataclass(frozen=True)
+    class Given(Effect):
+        def prepared(self, ev, fit_runs):
+            return self
+
+    single = {"soil_layer": 2.0, "track_stiffness": 2.5, "soil_damping": 3.6}   # layer and stiffness tie
+    on_top = {"track_stiffness": pair_gap, "soil_damping": 1.95}
+
+    def given_fit(ev, effect, fit_runs, held_runs, *, max_evaluations=None, base=None):
+        gap = on_top[effect.name] if isinstance(effect, OnTop) else single[effect.name]
+        return EffectFit(effect.name, effect.stage, {}, {}, 4.0, gap, base["heldout"], gap, 1)
+
+    def given_base(ev, fit_runs, held_runs, under=None):
+        gap = 4.0 if under is None else single[under[0].name]
+        return {"fit": gap, "heldout": gap, "balanced": gap, "by_sensor": {}}
+
+    monkeypatch.setattr(fit, "fit_effect", given_fit)
+    monkeypatch.setattr(fit, "_base_gaps", given_base)
+    monkeypatch.setattr(fit, "noise_gap_db", lambda gaps: 0.3)
+    monkeypatch.setattr(fit, "parameter_uncertainty", lambda *args, **kwargs: {})
+    runs = [SimpleNamespace(name=f"r{k}", conditions=SimpleNamespace(speed_m_s=v, tyre_stiffness_n_per_m=t))
+            for k, (v, t) in enumerate(((5.56, 1.45e8), (5.56, 1.3e7), (8.33, 1.45e8), (8.33, 1.3e7)))]
+    ev = SimpleNamespace(runs=runs, gaps=lambda *args: [])
+    effects = [Given(name=n, stage=s) for n, s in (("soil_layer", "soil"), ("track_stiffness", "track"),
+                                                     ("soil_damping", "soil"))]
+    ranking = fit.rank_effects(ev, effects)
+    assert ranking.threshold_db == pytest.approx(0.8)                     # 0.2 x 4 dB; the tie is 0.5 dB
+    assert [f.effect for f in ranking.combination.tried][:1] == ["track_stiffness"]   # the rival first
+    assert fit.threshold_db(2.0, 0.3) == pytest.approx(0.5)              # the second step's threshold
+    if accepted:
+        assert ranking.winner == "soil_layer"
+        assert ranking.combination.names == ("soil_layer", "track_stiffness")
+        assert ranking.combination.steps[-1]["heldout_gap"] == pytest.approx(1.0)
+    else:
+        assert ranking.winner == "none" and ranking.fits[0].effect == "none"
+        assert ranking.combination.names == ()
+
+
 def test_none_wins_when_no_effect_shrinks_the_heldout_gap_by_the_threshold():
     fits = [_fit("none", 4.0), _fit("soil_damping", 3.5), _fit("soil_layer", 3.9)]
     ranked, winner, threshold = decide(fits, 4.0, noise_db=0.3)

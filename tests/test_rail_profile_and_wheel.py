@@ -442,3 +442,23 @@ def test_centre_path_independent_of_blocking_and_order():
     fine = centre_path(profile, wheel, x, candidate_spacing_m=1e-5)
     assert np.all(fine.z_m >= one.z_m - 1e-15)
     assert np.max(fine.z_m - one.z_m) < 1e-8
+
+
+def test_a_wheel_path_table_is_kept_for_the_same_wheel_on_the_same_rail_only():
+    from urva_exudyn.passby_plan import centre_path_table
+
+    def table(profile, wheel, x_end=2.3):
+        return centre_path_table(profile, wheel, 1.7, x_end, (1.7, x_end), 1e-4)
+
+    step = Step(XS, H, L)
+    first = table(step, CircularWheel(R))
+    assert table(Step(XS, H, L), CircularWheel(R)) is first          # equal by value: the kept table
+    flat = table(step, FlattedWheel(R, 3e-4))
+    higher = table(Step(XS, 2 * H, L), CircularWheel(R))
+    longer = table(step, CircularWheel(R), x_end=2.4)
+    for other in (flat, higher, longer):
+        assert other is not first
+    x = np.linspace(1.75, 2.25, 501)
+    fresh = tabulate_centre_path(step, CircularWheel(R), 1.7 - 0.01, 2.3 + 0.01, 1e-4)   # the same margins
+    np.testing.assert_array_equal(np.array([first.value(v) for v in x]), np.array([fresh.value(v) for v in x]))
+    assert max(abs(higher.value(v) - first.value(v)) for v in x) > 0.5 * H

@@ -1,4 +1,6 @@
 """Propagation from sleeper force histories to receiver time histories."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -201,3 +203,30 @@ def test_surface_map_equals_propagate_on_all_grid_points():
         expected = getattr(motion, name)[:, frames].T
         got = getattr(surface, name).reshape(frames.size, -1)[:, outside]
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-10 * np.abs(expected).max())
+
+
+def test_a_second_pass_by_on_the_same_ground_reuses_the_transfer_and_gets_the_same_motion():
+    from urva_exudyn.soil.propagate import TRANSFERS
+
+    rng = np.random.default_rng(11)
+    t = np.arange(800) * 1e-3
+    sleepers = [0.0, 0.6, 1.2]
+    receivers = [[0.3, 2.0], [0.3, 6.0]]
+    TRANSFERS.clear()
+    first = propagate(t, 1e3 * rng.standard_normal((3, t.size)), sleepers, SOIL, receivers, subdivisions=MESH,
+                      frequency_max_hz=FMAX, **SLEEPER)
+    misses, hits = TRANSFERS.misses, TRANSFERS.hits
+    forces = 1e3 * rng.standard_normal((3, t.size))                   # other forces, the same ground
+    reused = propagate(t, forces, sleepers, SOIL, receivers, subdivisions=MESH, frequency_max_hz=FMAX, **SLEEPER)
+    assert (TRANSFERS.misses, TRANSFERS.hits) == (misses, hits + 1)
+    TRANSFERS.clear()
+    fresh = propagate(t, forces, sleepers, SOIL, receivers, subdivisions=MESH, frequency_max_hz=FMAX, **SLEEPER)
+    np.testing.assert_array_equal(reused.velocity_m_s, fresh.velocity_m_s)
+    assert not np.array_equal(first.velocity_m_s, fresh.velocity_m_s)
+    # another soil, or other receivers, are not served the kept transfer
+    more_damped = dataclasses.replace(SOIL, loss_factor=0.1)
+    for soil, points in ((more_damped, receivers), (SOIL, [[0.3, 2.5], [0.3, 6.0]])):
+        misses = TRANSFERS.misses
+        other = propagate(t, forces, sleepers, soil, points, subdivisions=MESH, frequency_max_hz=FMAX, **SLEEPER)
+        assert TRANSFERS.misses == misses + 1
+        assert not np.allclose(other.velocity_m_s, fresh.velocity_m_s, rtol=1e-3, atol=0)

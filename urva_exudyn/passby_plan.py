@@ -9,7 +9,10 @@ around the impacts and coarse-step intervals elsewhere.  The solve itself is
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
+import pickle
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -794,8 +797,33 @@ def centre_path_table(profile, wheel, x_start_m: float, x_end_m: float, part_m: 
     i_from = max(0, int(math.floor((part_m[0] - 0.01 - x0) / dx)))
     i_to = min(n - 1, int(math.ceil((part_m[1] + 0.01 - x0) / dx)))
     if i_from == 0 and i_to == n - 1:
-        return tabulate_centre_path(profile, wheel, x0, x1, resolution_m)
-    return tabulate_centre_path(profile, wheel, x0 + i_from * dx, x0 + i_to * dx, dx * (1 + 1e-12))
+        grid = (x0, x1, resolution_m)
+    else:
+        grid = (x0 + i_from * dx, x0 + i_to * dx, dx * (1 + 1e-12))
+    key = _path_key(profile, wheel, grid)
+    if key in _PATH_TABLES:
+        _PATH_TABLES.move_to_end(key)
+        return _PATH_TABLES[key]
+    table = tabulate_centre_path(profile, wheel, *grid)
+    if key is not None:
+        _PATH_TABLES[key] = table
+        while len(_PATH_TABLES) > PATH_TABLES_KEPT:
+            _PATH_TABLES.popitem(last=False)
+    return table
+
+
+#: wheel-centre path tables kept per process (the diagnosis's track effects rerun the same wheels on the same rail)
+PATH_TABLES_KEPT = 8
+_PATH_TABLES: OrderedDict = OrderedDict()
+
+
+def _path_key(profile, wheel, grid: tuple) -> tuple | None:
+    """A table's cache key: a digest of the pickled profile and wheel, and the grid (None: cannot be pickled)."""
+    try:
+        blob = pickle.dumps((profile, wheel), protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:                                   # e.g. a user's profile with a lambda: not kept
+        return None
+    return hashlib.blake2b(blob, digest_size=16).hexdigest(), tuple(float(v) for v in grid)
 
 
 def track_model_note(track: Track, settings: PassBySettings) -> dict:

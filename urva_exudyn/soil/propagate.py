@@ -35,7 +35,9 @@ sleeper as it is (the paper's reading; no factor 2 for a second rail).
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +48,8 @@ from .foundation import RectangleMesh, advise_mesh, check_mesh, foundation_respo
 from .model import GroundModel, as_ground_model
 
 __all__ = ["TAIL_S", "RAMP_S", "GroundMotion", "RecordSpectra", "check_record", "record_spectra",
-           "record_from_spectra", "lowpass_taper", "receiver_spectra", "propagate", "SurfaceMap", "surface_map"]
+           "record_from_spectra", "lowpass_taper", "receiver_spectra", "TransferCache", "TRANSFERS", "propagate",
+           "SurfaceMap", "surface_map"]
 
 #: Extra time after the slowest arrival, and the length of the return ramp (s).
 TAIL_S = 0.05
@@ -333,23 +336,103 @@ def receiver_spectra(frequency_hz, force_spectra, sleeper_x_m, soil, receivers_x
         A receiver inside a sleeper.
     """
     model = as_ground_model(soil)
-    block_elements = model.block_elements
     f = np.asarray(frequency_hz, dtype=float)
     receivers = np.asarray(receivers_xy_m, dtype=float)
     sleeper_x = np.asarray(sleeper_x_m, dtype=float)
     unique, index = _relative_positions(receivers, sleeper_x, mesh)
     out = np.empty((receivers.shape[0], f.size), dtype=complex)
     per_frequency = max(unique.shape[0] * mesh.n_subdisks, index.size)
-    step = max(1, min(f.size, 4 * block_elements // per_frequency))
-    for start in range(0, f.size, step):
-        fc = f[start:start + step]
-        response = foundation_response(mesh, model, fc)
-        h = transfer_to_points(response, unique)                               # (n_fc, n_u)
+    step = max(1, min(f.size, 4 * model.block_elements // per_frequency))
+    blocks = TRANSFERS.blocks(model, mesh, f, unique, step)
+    for start, h in zip(range(0, f.size, step), blocks):                     # h: (n_fc, n_u)
         fs = force_spectra[:, start:start + step]
         out[:, start:start + step] = -np.einsum("frs,sf->rf", h[:, index], fs)
         if progress is not None:
-            progress.update(fc.size)
+            progress.update(h.shape[0])
     return out
+
+
+class TransferCache:
+    """The rigid-sleeper transfers of recent soil stages, kept for the next pass-by on the same ground.
+
+    :func:`receiver_spectra`'s transfer H(x_r - x_s, f) depends only on the
+    soil model, the subdisk mesh, the frequencies and the receiver-sleeper
+    positions, not on the forces: the diagnosis's track and source effects
+    (a new pass-by of the same run on the same soil, hence the same time grid
+    and sleepers) reuse it.  Entries are keyed by value (a soil model that
+    cannot be hashed is never kept); the least recently used go first beyond
+    ``max_bytes``.  One cache per process (:data:`TRANSFERS`); the blocks are
+    the same arrays a fresh computation gives, block for block.
+
+    Parameters
+    ----------
+    max_bytes : int
+        Largest total size of the kept transfers, bytes (0: keep none).
+    """
+
+    def __init__(self, max_bytes: int = 256 * 2**20):
+        self.max_bytes = int(max_bytes)
+        self._entries: OrderedDict = OrderedDict()
+        self.hits = 0
+        self.misses = 0
+
+    def blocks(self, model, mesh: RectangleMesh, frequency_hz: np.ndarray, points_xy: np.ndarray,
+               step: int) -> list[np.ndarray]:
+        """The transfer to ``points_xy`` (n_u, 2) in blocks of ``step`` frequencies, each (n_fc, n_u) complex.
+
+        Parameters
+        ----------
+        model : GroundModel
+            The soil model.
+        mesh : RectangleMesh
+            The subdisk mesh of one sleeper.
+        frequency_hz : numpy.ndarray
+            (n_f,) frequencies, Hz.
+        points_xy : numpy.ndarray
+            (n_u, 2) receiver positions relative to a sleeper's centre, m.
+        step : int
+            Frequencies per block.
+
+        Returns
+        -------
+        list of numpy.ndarray
+            The blocks, in frequency order (read only: shared with later calls).
+        """
+        key = self._key(model, mesh, frequency_hz, points_xy, step)
+        if key is not None and key in self._entries:
+            self._entries.move_to_end(key)
+            self.hits += 1
+            return self._entries[key]
+        self.misses += 1
+        blocks = []
+        for start in range(0, frequency_hz.size, step):
+            h = transfer_to_points(foundation_response(mesh, model, frequency_hz[start:start + step]), points_xy)
+            h.flags.writeable = False
+            blocks.append(h)
+        size = sum(h.nbytes for h in blocks)
+        if key is not None and size <= self.max_bytes:
+            self._entries[key] = blocks
+            while sum(h.nbytes for b in self._entries.values() for h in b) > self.max_bytes:
+                self._entries.popitem(last=False)
+        return blocks
+
+    @staticmethod
+    def _key(model, mesh, frequency_hz, points_xy, step):
+        try:
+            hash((model, mesh))
+        except TypeError:                                   # a soil model with unhashable parts: not kept
+            return None
+        digest = hashlib.blake2b(np.ascontiguousarray(frequency_hz).tobytes(), digest_size=16)
+        digest.update(np.ascontiguousarray(points_xy).tobytes())
+        return model, mesh, int(step), frequency_hz.size, points_xy.shape, digest.hexdigest()
+
+    def clear(self) -> None:
+        """Forget every kept transfer."""
+        self._entries.clear()
+
+
+#: this process's cache of soil transfers (:class:`TransferCache`)
+TRANSFERS = TransferCache()
 
 
 def propagate(time_s, sleeper_forces_n, sleeper_x_m, soil, receivers_xy_m, *,
