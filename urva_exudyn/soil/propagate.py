@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -373,6 +374,7 @@ class TransferCache:
     def __init__(self, max_bytes: int = 256 * 2**20):
         self.max_bytes = int(max_bytes)
         self._entries: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()          # a Dask worker may run several tasks in threads
         self.hits = 0
         self.misses = 0
 
@@ -399,11 +401,13 @@ class TransferCache:
             The blocks, in frequency order (read only: shared with later calls).
         """
         key = self._key(model, mesh, frequency_hz, points_xy, step)
-        if key is not None and key in self._entries:
-            self._entries.move_to_end(key)
-            self.hits += 1
-            return self._entries[key]
-        self.misses += 1
+        with self._lock:
+            kept = self._entries.get(key) if key is not None else None
+            if kept is not None:
+                self._entries.move_to_end(key)
+                self.hits += 1
+                return kept
+            self.misses += 1
         blocks = []
         for start in range(0, frequency_hz.size, step):
             h = transfer_to_points(foundation_response(mesh, model, frequency_hz[start:start + step]), points_xy)
@@ -411,9 +415,10 @@ class TransferCache:
             blocks.append(h)
         size = sum(h.nbytes for h in blocks)
         if key is not None and size <= self.max_bytes:
-            self._entries[key] = blocks
-            while sum(h.nbytes for b in self._entries.values() for h in b) > self.max_bytes:
-                self._entries.popitem(last=False)
+            with self._lock:
+                self._entries[key] = blocks
+                while sum(h.nbytes for b in self._entries.values() for h in b) > self.max_bytes:
+                    self._entries.popitem(last=False)
         return blocks
 
     @staticmethod
@@ -428,7 +433,8 @@ class TransferCache:
 
     def clear(self) -> None:
         """Forget every kept transfer."""
-        self._entries.clear()
+        with self._lock:
+            self._entries.clear()
 
 
 #: this process's cache of soil transfers (:class:`TransferCache`)
