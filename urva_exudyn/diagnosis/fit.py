@@ -61,7 +61,14 @@ Two effects at once (:func:`forward_selection`): after the winner, the next
 (:class:`~urva_exudyn.diagnosis.model.OnTop`, the winner's parameters fixed);
 the best pair is accepted only if it shrinks the held-out gap again by the
 threshold, the same rule applied to the gap the winner leaves, and is not
-vetoed.  ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
+vetoed.  Fitted alone, the winner takes up part of the second effect's gap
+too (a soil damping fitted to data that also hold a wheel flat's impacts
+comes out too strong), which the second, fitted on top of it with the
+winner fixed, cannot give back; so when the best pair reaches at least
+``BACKFIT_SHARE`` of the threshold, the winner is refitted on top of the
+second from its own values (:func:`backfit`: one step of coordinate descent
+towards the joint fit), and the pair is judged with the better of the two.
+``diagnosis.json`` keeps ``ranking`` (single effects) and adds
 ``combination``.
 
 Uncertainty of the winner's parameters (:func:`parameter_uncertainty`): a
@@ -170,7 +177,7 @@ __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
            "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
            "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity",
-           "vetoed", "decide", "rank_effects", "forward_selection"]
+           "vetoed", "decide", "rank_effects", "forward_selection", "backfit", "BACKFIT_SHARE"]
 
 MIN_REDUCTION_DB = 0.5
 MIN_RELATIVE_REDUCTION = 0.2
@@ -184,6 +191,9 @@ VETO_RELATIVE = 0.5
 ROUGHNESS_WITHOUT_VEHICLE_SENSOR = (
     "no vehicle sensor: the roughness realisation cannot be measured (axle-box method), so a seeded "
     "realisation of the fitted PSD stands in and only band levels can match, not waveforms")
+#: the pair's first effect is refitted on top of the second (:func:`backfit`) when the second alone, on top
+#: of it, reaches at least this share of the second threshold (a pair far from it is not worth the refit)
+BACKFIT_SHARE = 0.5
 #: forward selection fits this many runners-up of the single-effect ranking on top of the winner (None: all)
 COMBINE_CANDIDATES = 3
 #: model evaluations of the least-squares refinement: None = 4 (n_free + 1)
@@ -323,7 +333,8 @@ def _base_gaps(ev: Evaluator, fit_runs, heldout_runs, under=None) -> dict:
 
 
 def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_runs: Sequence[int], *,
-               max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, base: Mapping | None = None) -> EffectFit:
+               max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, base: Mapping | None = None,
+               start: Mapping[str, float] | None = None) -> EffectFit:
     """Fit ``effect`` on ``fit_runs`` and judge it on ``heldout_runs`` (module docstring).
 
     Parameters
@@ -338,6 +349,8 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
         Model evaluations of the least-squares refinement (default ``4 (n + 1)``).
     base : mapping, optional
         The gaps without the effect (``fit``, ``heldout``, ``balanced``, ``by_sensor``; computed if not given).
+    start : mapping, optional
+        The one starting point (SI units), instead of the effect's grid.
 
     Returns
     -------
@@ -345,11 +358,11 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
         The fit, with ``vetoed`` set by :func:`vetoed`.
     """
     base = base or _base_gaps(ev, fit_runs, heldout_runs)
-    start = ev.evaluations
+    evaluations_before = ev.evaluations
     best_values, best_gap = effect.defaults(), math.inf
     if effect.parameters:
         unconverged = 0
-        for point in effect.grid(ev.models[fit_runs[0]]):
+        for point in [dict(start)] if start is not None else effect.grid(ev.models[fit_runs[0]]):
             gaps = _gaps_or_none(ev, effect, point, fit_runs)
             if gaps is None:          # a point outside the model (its pass-by does not converge): skipped
                 unconverged += 1
@@ -403,7 +416,7 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
     fit = EffectFit(effect=effect.name, stage=effect.stage, parameters=best_values,
                     derived=effect.derived(best_values, ev.models[fit_runs[0]]), gap_before=base["fit"],
                     gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=held,
-                    evaluations=ev.evaluations - start, heldout_balanced_before=base["balanced"],
+                    evaluations=ev.evaluations - evaluations_before, heldout_balanced_before=base["balanced"],
                     heldout_balanced_after=balanced, heldout_by_sensor_before=dict(base["by_sensor"]),
                     heldout_by_sensor_after=by_sensor, note="; ".join(notes))
     worse = vetoed(fit)
@@ -697,7 +710,8 @@ class Combination:
     def to_json(self) -> dict:
         """``combination`` of ``diagnosis.json``."""
         return {"effects": [{"effect": f.effect, "parameters": dict(f.parameters),
-                             **({"parameters_std": dict(f.uncertainty)} if f.uncertainty is not None else {})}
+                             **({"parameters_std": dict(f.uncertainty)} if f.uncertainty is not None else {}),
+                             **({"note": f.note} if f.note else {})}
                             for f in self.effects],
                 "steps": [dict(s) for s in self.steps],
                 "second_threshold_db": None if math.isnan(self.threshold_db) else self.threshold_db,
@@ -873,14 +887,68 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
     accepted = [first]
     best = next((f for f in tried if not f.vetoed), None)
     second_threshold = threshold_db(first.decision_after, noise_db)
-    if best is not None and first.decision_after - best.decision_after >= second_threshold:
-        std = parameter_uncertainty(ev, OnTop.of(under[0], under[1], effects[best.effect]), best.parameters,
-                                    fit_runs)
-        best = EffectFit(**{**best.__dict__, "uncertainty": std})
-        accepted.append(best)
-        steps.append({"effects": [first.effect, best.effect], "heldout_gap": best.heldout_gap_after,
-                      "heldout_balanced_gap": best.decision_after})
+    if best is not None:
+        refit = None
+        if first.decision_after - best.decision_after >= BACKFIT_SHARE * second_threshold:
+            refit = backfit(ev, effects, first, best, fit_runs, held_runs, max_evaluations=max_evaluations)
+        use_refit = refit is not None and refit.decision_after < best.decision_after
+        pair = refit if use_refit else best                       # the fit whose gaps are the pair's
+        if first.decision_after - pair.decision_after >= second_threshold:
+            if use_refit:
+                std = parameter_uncertainty(ev, OnTop.of(effects[best.effect], best.parameters,
+                                                         effects[first.effect]), refit.parameters, fit_runs)
+                note = f"refitted on top of {best.effect} (one backfitting step)"
+                accepted = [EffectFit(**{**refit.__dict__, "uncertainty": std,
+                                         "note": "; ".join(filter(None, (note, refit.note)))})]
+                under = (effects[first.effect], dict(refit.parameters))
+            std = parameter_uncertainty(ev, OnTop.of(under[0], under[1], effects[best.effect]), best.parameters,
+                                        fit_runs)
+            accepted.append(EffectFit(**{**best.__dict__, "uncertainty": std}))
+            steps.append({"effects": [first.effect, best.effect], "heldout_gap": pair.heldout_gap_after,
+                          "heldout_balanced_gap": pair.decision_after})
     return Combination(tuple(accepted), tuple(steps), tuple(tried), second_threshold)
+
+
+def backfit(ev: Evaluator, effects: Mapping[str, Effect], first: EffectFit, second: EffectFit,
+            fit_runs: Sequence[int], held_runs: Sequence[int], *,
+            max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS) -> EffectFit | None:
+    """One backfitting step of a pair: refit the first effect on top of the second at its fitted values.
+
+    Forward selection fits the first effect alone, so it takes up part of the second's gap too (a soil
+    damping fitted alone to data that also hold a wheel flat's impacts comes out too strong), and the
+    second, fitted on top of it with the first held fixed, cannot give that part back.  Refitting the
+    first on top of the second, from its own values, is one step of coordinate descent towards the
+    pair's joint fit.
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    effects : mapping of str to Effect
+        The prepared effects by name.
+    first : EffectFit
+        The first effect's fit (alone).
+    second : EffectFit
+        The second effect's fit on top of the first.
+    fit_runs, held_runs : sequence of int
+        Indices of the fitted and held-out runs.
+    max_evaluations : int, optional
+        Model evaluations of the refinement.
+
+    Returns
+    -------
+    EffectFit or None
+        The first effect refitted on top of the second (its gaps are the pair's), or None when it has no
+        continuous parameter or the refit is vetoed.
+    """
+    one, two = effects[first.effect], effects[second.effect]
+    if not one.parameters or all(p.integer for p in one.parameters):
+        return None
+    under = (two, dict(second.parameters))
+    refit = fit_effect(ev, OnTop.of(two, second.parameters, one), fit_runs, held_runs,
+                       max_evaluations=max_evaluations, base=_base_gaps(ev, fit_runs, held_runs, under),
+                       start=first.parameters)
+    return None if refit.vetoed else refit
 
 
 def _none_first(fits: Sequence[EffectFit]) -> list[EffectFit]:

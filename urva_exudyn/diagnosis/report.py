@@ -406,6 +406,10 @@ def markdown_report(d: Diagnosis, figures) -> str:
         lines += ["", "Forward selection (held-out gap after each step, sensor-balanced):", ""]
         lines += [f"- {' + '.join(s['effects']) or 'base model'}: {s['heldout_balanced_gap']:.2f} dB"
                   for s in combo.steps]
+        if len(combo.effects) > 1:
+            lines += [f"- accepted: {f.effect} ("
+                      + ", ".join(_fmt_param(n, v, (f.uncertainty or {}).get(n)) for n, v in f.parameters.items())
+                      + (f"; {f.note}" if f.note else "") + ")" for f in combo.effects]
         if combo.tried and len(combo.effects) < 2:
             best = combo.tried[0]
             lines.append(f"- no second effect shrinks it by {combo.threshold_db:.2f} dB again (best on top: "
