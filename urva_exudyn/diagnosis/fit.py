@@ -64,10 +64,12 @@ threshold, the same rule applied to the gap the winner leaves, and is not
 vetoed.  Fitted alone, the winner takes up part of the second effect's gap
 too (a soil damping fitted to data that also hold a wheel flat's impacts
 comes out too strong), which the second, fitted on top of it with the
-winner fixed, cannot give back; so when the best pair reaches at least
-``BACKFIT_SHARE`` of the threshold, the winner is refitted on top of the
-second from its own values (:func:`backfit`: one step of coordinate descent
-towards the joint fit), and the pair is judged with the better of the two.
+winner fixed, cannot give back; so when the best pair falls short of the
+threshold but reaches at least ``BACKFIT_SHARE`` of it, the winner is
+refitted on top of the second from its own values (:func:`backfit`: one step
+of coordinate descent towards the joint fit), and the pair is judged with
+the better of the two.  A pair that passes without it is accepted as it is
+(the winner's parameters those of its single fit), for time.
 ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
 ``combination``.
 
@@ -191,8 +193,10 @@ VETO_RELATIVE = 0.5
 ROUGHNESS_WITHOUT_VEHICLE_SENSOR = (
     "no vehicle sensor: the roughness realisation cannot be measured (axle-box method), so a seeded "
     "realisation of the fitted PSD stands in and only band levels can match, not waveforms")
-#: the pair's first effect is refitted on top of the second (:func:`backfit`) when the second alone, on top
-#: of it, reaches at least this share of the second threshold (a pair far from it is not worth the refit)
+#: the pair's first effect is refitted on top of the second (:func:`backfit`) when the second, on top of it,
+#: falls short of the second threshold but reaches at least this share of it (a pair far from it is not worth
+#: the refit; a pair that passes is accepted without it, for time: a pass-by winner's refit cost a campaign
+#: 484 s against 180 s)
 BACKFIT_SHARE = 0.5
 #: forward selection fits this many runners-up of the single-effect ranking on top of the winner (None: all)
 COMBINE_CANDIDATES = 3
@@ -889,7 +893,7 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
     second_threshold = threshold_db(first.decision_after, noise_db)
     if best is not None:
         refit = None
-        if first.decision_after - best.decision_after >= BACKFIT_SHARE * second_threshold:
+        if BACKFIT_SHARE * second_threshold <= first.decision_after - best.decision_after < second_threshold:
             refit = backfit(ev, effects, first, best, fit_runs, held_runs, max_evaluations=max_evaluations)
         use_refit = refit is not None and refit.decision_after < best.decision_after
         pair = refit if use_refit else best                       # the fit whose gaps are the pair's
