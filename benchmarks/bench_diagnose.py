@@ -99,13 +99,13 @@ def reuse_table(measurement, scenario, repeats: int) -> None:
     ev = Evaluator(measurement, scenario, workers=1)
     ev.gaps(NONE, {}, [0])                              # spans, base pass-by, alignment (kept transfers filled)
     stiffness = effect("track_stiffness")
-    kept_bytes, kept_tables = TRANSFERS.max_bytes, passby_plan.PATH_TABLES_KEPT
+    kept_bytes, kept_tables = TRANSFERS.max_bytes, passby_plan.PATH_TABLES.max_size
     medians = {}
     for k, label in enumerate(("kept", "recomputed")):
         if label == "recomputed":
-            TRANSFERS.max_bytes, passby_plan.PATH_TABLES_KEPT = 0, 0
+            TRANSFERS.max_bytes, passby_plan.PATH_TABLES.max_size = 0, 0      # keep none
             TRANSFERS.clear()
-            passby_plan._PATH_TABLES.clear()
+            passby_plan.PATH_TABLES.clear()
         times = []
         for j in range(repeats):
             values = {"pad_factor": 0.8 + 0.05 * j, "ballast_factor": 1.1 + 0.01 * k}   # always a new pass-by
@@ -113,7 +113,7 @@ def reuse_table(measurement, scenario, repeats: int) -> None:
             ev.gaps(stiffness, values, [0])
             times.append(time.perf_counter() - started)
         medians[label] = statistics.median(times)
-    TRANSFERS.max_bytes, passby_plan.PATH_TABLES_KEPT = kept_bytes, kept_tables
+    TRANSFERS.max_bytes, passby_plan.PATH_TABLES.max_size = kept_bytes, kept_tables
     ev.close()
     span = ev.spans[0].end_s - ev.spans[0].start_s
     print(f"track_stiffness evaluations of run 0 (span {span:.2f} s), median of {repeats}:")

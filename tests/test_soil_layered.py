@@ -151,11 +151,11 @@ def test_tables_are_cached_and_bounded(monkeypatch):
     TABLES.clear()
     green = LayeredGreen(SOFT)
     green.point(R[1:], F[1:])
-    n = len(TABLES.items)
+    n = len(TABLES)
     assert n == F.size - 1
     green.point(R[1:], F[1:])                     # same frequencies and range: no new table
-    assert len(TABLES.items) == n
-    assert TABLES.values <= TABLES.max_values
+    assert len(TABLES) == n
+    assert TABLES.total <= TABLES.max_size
 
 
 def test_layered_soil_file(tmp_path):

@@ -12,13 +12,12 @@ import dataclasses
 import hashlib
 import math
 import pickle
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import InputError
+from .kept import Kept
 from .tomlio import Table
 from .track_data import DEFAULT_LOSS_FACTOR_FREQUENCY_HZ, Track
 
@@ -802,24 +801,17 @@ def centre_path_table(profile, wheel, x_start_m: float, x_end_m: float, part_m: 
     else:
         grid = (x0 + i_from * dx, x0 + i_to * dx, dx * (1 + 1e-12))
     key = _path_key(profile, wheel, grid)
-    with _PATH_LOCK:
-        kept = _PATH_TABLES.get(key) if key is not None else None
-        if kept is not None:
-            _PATH_TABLES.move_to_end(key)
-            return kept
-    table = tabulate_centre_path(profile, wheel, *grid)
-    if key is not None:
-        with _PATH_LOCK:
-            _PATH_TABLES[key] = table
-            while len(_PATH_TABLES) > PATH_TABLES_KEPT:
-                _PATH_TABLES.popitem(last=False)
+    table = PATH_TABLES.get(key) if key is not None else None
+    if table is None:
+        table = tabulate_centre_path(profile, wheel, *grid)
+        if key is not None:
+            PATH_TABLES.put(key, table)
     return table
 
 
-#: wheel-centre path tables kept per process (the diagnosis's track effects rerun the same wheels on the same rail)
-PATH_TABLES_KEPT = 8
-_PATH_TABLES: OrderedDict = OrderedDict()
-_PATH_LOCK = threading.Lock()                  # a Dask worker may run several tasks in threads
+#: wheel-centre path tables kept in this process, at most 8 (the diagnosis's track effects rerun the same
+#: wheels on the same rail)
+PATH_TABLES = Kept(8)
 
 
 def _path_key(profile, wheel, grid: tuple) -> tuple | None:

@@ -50,12 +50,12 @@ from __future__ import annotations
 
 import functools
 import math
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.special
 
+from ..kept import Kept
 from .greens import disk_compliance
 from .layered import LayeredSoil
 from .layered_stiffness import moduli, root, vertical_flexibility
@@ -232,33 +232,8 @@ class _Table:
     self_correction: complex  # u - u_top at r = 0, in m/N
 
 
-class _TableCache:
-    """Least-recently-used cache bounded by the number of stored complex values."""
-
-    def __init__(self, max_values: int):
-        self.max_values = max_values
-        self.items: OrderedDict = OrderedDict()
-        self.values = 0
-
-    def get(self, key):
-        item = self.items.get(key)
-        if item is not None:
-            self.items.move_to_end(key)
-        return item
-
-    def put(self, key, table: _Table) -> None:
-        self.items[key] = table
-        self.values += table.values.size
-        while self.values > self.max_values and len(self.items) > 1:
-            _, old = self.items.popitem(last=False)
-            self.values -= old.values.size
-
-    def clear(self) -> None:
-        self.items.clear()
-        self.values = 0
-
-
-TABLES = _TableCache(CACHE_VALUES)
+#: the tables kept in this process, bounded by their number of complex values
+TABLES = Kept(CACHE_VALUES, size=lambda table: table.values.size)
 
 
 def _r_bucket(r_max: float) -> float:

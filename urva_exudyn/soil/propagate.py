@@ -37,14 +37,13 @@ from __future__ import annotations
 
 import hashlib
 import math
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft
 
 from ..errors import InputError
+from ..kept import Kept
 from .foundation import RectangleMesh, advise_mesh, check_mesh, foundation_response, transfer_to_points
 from .model import GroundModel, as_ground_model
 
@@ -372,11 +371,26 @@ class TransferCache:
     """
 
     def __init__(self, max_bytes: int = 256 * 2**20):
-        self.max_bytes = int(max_bytes)
-        self._entries: OrderedDict = OrderedDict()
-        self._lock = threading.Lock()          # a Dask worker may run several tasks in threads
-        self.hits = 0
-        self.misses = 0
+        self._kept = Kept(int(max_bytes), size=lambda blocks: sum(h.nbytes for h in blocks))
+
+    @property
+    def max_bytes(self) -> int:
+        """Largest total size of the kept transfers, bytes (settable; 0: keep none)."""
+        return self._kept.max_size
+
+    @max_bytes.setter
+    def max_bytes(self, value: int) -> None:
+        self._kept.max_size = int(value)
+
+    @property
+    def hits(self) -> int:
+        """Transfers served from the cache."""
+        return self._kept.hits
+
+    @property
+    def misses(self) -> int:
+        """Transfers computed."""
+        return self._kept.misses
 
     def blocks(self, model, mesh: RectangleMesh, frequency_hz: np.ndarray, points_xy: np.ndarray,
                step: int) -> list[np.ndarray]:
@@ -401,24 +415,18 @@ class TransferCache:
             The blocks, in frequency order (read only: shared with later calls).
         """
         key = self._key(model, mesh, frequency_hz, points_xy, step)
-        with self._lock:
-            kept = self._entries.get(key) if key is not None else None
-            if kept is not None:
-                self._entries.move_to_end(key)
-                self.hits += 1
-                return kept
-            self.misses += 1
+        kept = self._kept.get(key) if key is not None else None
+        if kept is not None:
+            return kept
+        if key is None:
+            self._kept.misses += 1
         blocks = []
         for start in range(0, frequency_hz.size, step):
             h = transfer_to_points(foundation_response(mesh, model, frequency_hz[start:start + step]), points_xy)
             h.flags.writeable = False
             blocks.append(h)
-        size = sum(h.nbytes for h in blocks)
-        if key is not None and size <= self.max_bytes:
-            with self._lock:
-                self._entries[key] = blocks
-                while sum(h.nbytes for b in self._entries.values() for h in b) > self.max_bytes:
-                    self._entries.popitem(last=False)
+        if key is not None:
+            self._kept.put(key, blocks)
         return blocks
 
     @staticmethod
@@ -433,8 +441,7 @@ class TransferCache:
 
     def clear(self) -> None:
         """Forget every kept transfer."""
-        with self._lock:
-            self._entries.clear()
+        self._kept.clear()
 
 
 #: this process's cache of soil transfers (:class:`TransferCache`)
