@@ -238,7 +238,7 @@ def test_a_trial_point_whose_passby_does_not_converge_is_left_out_not_fatal():
         def __init__(self, error):
             self.error = error
 
-        def gaps(self, effect, values, runs):
+        def gaps(self, effect, values, runs, search=False):
             raise self.error
 
     solver = SolverError("the generalized-alpha solver did not converge", time_reached_s=0.006)
@@ -247,3 +247,61 @@ def test_a_trial_point_whose_passby_does_not_converge_is_left_out_not_fatal():
     assert fit._gaps_or_none(Failing(TaskFailed(f"SolverError: {solver}")), None, {}, [0]) is None
     with pytest.raises(TaskFailed):          # any other failure still stops the diagnosis
         fit._gaps_or_none(Failing(TaskFailed("ValueError: broken")), None, {}, [0])
+
+
+def test_a_void_s_neighbours_are_one_sleeper_away_and_inside_the_ranges():
+    from urva_exudyn.diagnosis.effects_track import VOID_OFFSET_RANGE, VoidedSleeper
+
+    void = VoidedSleeper()
+    values = void.check({"sleeper_offset": 0, "count": 2, "stiffness_ratio": 0.1})
+    moves = {(v["sleeper_offset"], v["count"]) for v in void.neighbours(values)}
+    # shifted by one, or one longer or shorter at either end; the continuous values kept
+    assert moves == {(-1, 2), (1, 2), (-1, 3), (0, 3), (0, 1), (1, 1)}
+    assert all(v["stiffness_ratio"] == 0.1 for v in void.neighbours(values))
+    lo, hi = VOID_OFFSET_RANGE
+    edge = void.neighbours({**values, "sleeper_offset": float(lo), "count": 4.0})
+    assert {(v["sleeper_offset"], v["count"]) for v in edge} == {(lo + 1, 4), (lo, 3), (lo + 1, 3)}
+    # the default: each integer parameter one step either way, inside its bounds
+    wheels = EFFECTS["other_wheels"]
+    assert [v["count"] for v in wheels.neighbours(wheels.check({"count": 1}))] == [2.0]
+    assert EFFECTS["soil_damping"].neighbours(EFFECTS["soil_damping"].defaults()) == []
+
+
+def test_the_integer_search_walks_from_a_void_s_far_end_to_the_whole_void(monkeypatch):
+    from urva_exudyn.diagnosis import fit
+    from urva_exudyn.diagnosis.effects_track import VoidedSleeper
+
+    truth = (-1, 4)              # the grid found two sleepers from 0: the void's far end
+
+    def gap(values):
+        return 1.0 + (values["sleeper_offset"] - truth[0]) ** 2 + (values["count"] - truth[1]) ** 2
+
+    monkeypatch.setattr(fit, "_gaps_or_none", lambda ev, effect, values, runs, search=False: values)
+    monkeypatch.setattr(fit, "scalar_gap", gap)
+    void = VoidedSleeper()
+    start = void.check({"sleeper_offset": 0, "count": 2})
+    values, reached, left_out = fit._integer_search(None, void, start, gap(start), [0])
+    assert (values["sleeper_offset"], values["count"]) == truth and reached == 1.0 and left_out == 0
+    # at most INTEGER_ROUNDS moves: one move stops on the way
+    values, reached, _ = fit._integer_search(None, void, start, gap(start), [0], rounds=1)
+    assert (values["sleeper_offset"], values["count"]) == (-1, 3) and reached == 2.0
+    # a move that changes nothing measurable is not taken (a further wheel group beyond the record's end)
+    monkeypatch.setattr(fit, "scalar_gap", lambda values: 6.0 - 0.5 * fit.INTEGER_MIN_GAIN_DB)
+    values, reached, _ = fit._integer_search(None, void, start, 6.0, [0])
+    assert values == start and reached == 6.0
+
+
+def test_an_effect_s_evaluations_align_near_its_own_anchor_and_a_pair_starts_at_its_first_s():
+    from urva_exudyn.diagnosis.evaluator import Evaluator
+    from urva_exudyn.diagnosis.model import OnTop
+
+    ev = Evaluator.__new__(Evaluator)            # the anchors only: no runs, no pass-by
+    ev.shift_s, ev._anchors = [0.10, 0.20], {}
+    void, flat = EFFECTS["voided_sleeper"], EFFECTS["wheel_flat"]
+    assert ev.anchor_s(void, 1) == 0.20                       # not anchored: the base model's shift
+    ev.set_anchor(void, 1, 0.2069)
+    assert ev.anchor_s(void, 1) == 0.2069 and ev.anchor_s(void, 0) == 0.10 and ev.anchor_s(flat, 1) == 0.20
+    pair = OnTop.of(void, void.defaults(), flat)
+    assert ev.anchor_s(pair, 1) == 0.2069                     # the pair starts where its first effect's fit did
+    ev.set_anchor(pair, 1, 0.2071)
+    assert ev.anchor_s(pair, 1) == 0.2071 and ev.anchor_s(void, 1) == 0.2069

@@ -187,6 +187,27 @@ class VoidedSleeper(Effect):
             points.append({"sleeper_offset": first(0, 2), "count": 2, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0})
         return points
 
+    def neighbours(self, values):
+        """The voids one sleeper away from ``values``: shifted by one, or one longer or shorter at
+        either end, inside the offset range and 1-4 sleepers (the other parameters as given).
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            A full parameter set (SI units).
+
+        Returns
+        -------
+        list of dict
+            At most six neighbouring voids.
+        """
+        lo, hi = VOID_OFFSET_RANGE
+        first, n = int(values["sleeper_offset"]), int(values["count"])
+        moves = ((first - 1, n), (first + 1, n), (first - 1, n + 1), (first, n + 1), (first, n - 1),
+                 (first + 1, n - 1))
+        return [{**values, "sleeper_offset": float(a), "count": float(b)} for a, b in moves
+                if lo <= a <= hi and 1 <= b <= VOID_MAX_SLEEPERS]
+
     def record_key(self, values):
         return record_key(self.name, self.check(values))
 

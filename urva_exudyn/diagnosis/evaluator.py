@@ -23,7 +23,12 @@ the gap map gets the windows ``unsimulated_before`` / ``unsimulated_after``
 over the rest: measured energy there is gap, never dropped
 (:attr:`~urva_exudyn.diagnosis.gap.GapMap.silent_share`).
 
-Every later evaluation aligns within one sample of the run's shift.  The
+Every later evaluation aligns within one sample of an anchor: the run's
+shift, or the one its effect's fit found (:meth:`Evaluator.set_anchor`; the
+fit searches the alignment over the whole record at its grid points and at
+its result, :func:`~urva_exudyn.diagnosis.fit.fit_effect`, since an effect
+that changes the record much can move the best shift by many samples: 6.9 ms
+for a four-sleeper void on a campaign 17 dB off the base model).  The
 base pass-bys of all runs are simulated in parallel (worker processes, or a
 Dask cluster given by ``scheduler``), as are the pass-bys of an effect on
 several runs (:meth:`Evaluator.prefetch`).
@@ -162,6 +167,7 @@ class Evaluator:
         self._pool = None
         self.evaluations = 0
         self._aligned: dict = {}
+        self._anchors: dict = {}
         self.models = [RunModel(r, scenario) for r in self.runs]
         self.shift_s = [0.0] * len(self.runs)
         self.spans: list[Span | None] = [None] * len(self.runs)
@@ -301,6 +307,43 @@ class Evaluator:
             self._client = None
 
     # -- gaps
+    def anchor_s(self, effect: Effect, i: int) -> float:
+        """The shift that ``effect``'s evaluations of run ``i`` align near: the first of its
+        :attr:`~urva_exudyn.diagnosis.model.Effect.alignment_keys` anchored (:meth:`set_anchor`), else the
+        run's shift.
+
+        Parameters
+        ----------
+        effect : Effect
+            The effect.
+        i : int
+            The run's index.
+
+        Returns
+        -------
+        float
+            The shift, s.
+        """
+        for key in effect.alignment_keys:
+            shift = self._anchors.get((key, i))
+            if shift is not None:
+                return shift
+        return self.shift_s[i]
+
+    def set_anchor(self, effect: Effect, i: int, shift_s: float) -> None:
+        """Anchor ``effect``'s later evaluations of run ``i`` at ``shift_s`` (s; its first alignment key).
+
+        Parameters
+        ----------
+        effect : Effect
+            The effect.
+        i : int
+            The run's index.
+        shift_s : float
+            The shift, s.
+        """
+        self._anchors[(effect.alignment_keys[0], i)] = float(shift_s)
+
     def aligned(self, effect: Effect, values: Mapping[str, float], i: int, *, search: bool = False):
         """The run ``i`` aligned with ``effect`` at ``values``, and the simulation's contact phase times.
 
@@ -313,7 +356,8 @@ class Evaluator:
         i : int
             The run's index.
         search : bool
-            Search the shift over the whole record (default: within one sample of the run's shift).
+            Search the shift over the whole record (default: within one sample of the effect's anchor,
+            :meth:`anchor_s`).
 
         Returns
         -------
@@ -321,7 +365,8 @@ class Evaluator:
             The aligned record (the simulation zero-padded over the measured span it does not simulate)
             and the contact phase times of the wheels, leading wheel first (s, simulation's clock).
         """
-        key = (effect.record_key(values), i, search)
+        anchor = None if search else self.anchor_s(effect, i)
+        key = (effect.record_key(values), i, anchor)
         if key in self._aligned:
             return self._aligned[key]
         rec = effect.apply(self.models[i], values)
@@ -330,7 +375,7 @@ class Evaluator:
         run = self.runs[i]
         options = dict(band_hz=self.band_hz, rate_hz=self.rate_hz)
         if not search:
-            options.update(expected_shift_s=self.shift_s[i], max_shift_s=1.0 / run.rate_hz)
+            options.update(expected_shift_s=anchor, max_shift_s=1.0 / run.rate_hz)
         a = align_run(run, rec.time_s, rec.signals, sim_quantities=rec.quantities, **options)
         self._aligned[key] = (a, rec.phase_times_s)
         return self._aligned[key]
@@ -350,7 +395,7 @@ class Evaluator:
         """
         return self._simulated_s(i)
 
-    def gap_of(self, effect: Effect, values: Mapping[str, float], i: int) -> RunGap:
+    def gap_of(self, effect: Effect, values: Mapping[str, float], i: int, *, search: bool = False) -> RunGap:
         """The cells of run ``i`` with ``effect`` at ``values`` (:func:`~urva_exudyn.diagnosis.gap.run_gap`).
 
         Parameters
@@ -361,17 +406,20 @@ class Evaluator:
             Its parameter values (SI units).
         i : int
             The run's index.
+        search : bool
+            Align over the whole record (:meth:`aligned`).
 
         Returns
         -------
         RunGap
             The run's cells, with windows outside the simulated span named ``unsimulated_*``.
         """
-        a, phases = self.aligned(effect, values, i)
+        a, phases = self.aligned(effect, values, i, search=search)
         return run_gap(a, phases, run=self.runs[i].name, bands_hz=self.bands_hz,
                        simulated_s=self._simulated_s(i))
 
-    def gaps(self, effect: Effect, values: Mapping[str, float], runs: Sequence[int]) -> list[RunGap]:
+    def gaps(self, effect: Effect, values: Mapping[str, float], runs: Sequence[int], *,
+             search: bool = False) -> list[RunGap]:
         """:meth:`gap_of` for several runs (their pass-bys first simulated in parallel); counts one evaluation.
 
         Parameters
@@ -382,6 +430,8 @@ class Evaluator:
             Its parameter values (SI units).
         runs : sequence of int
             Indices of the runs.
+        search : bool
+            Align over the whole record (:meth:`aligned`).
 
         Returns
         -------
@@ -390,7 +440,7 @@ class Evaluator:
         """
         self.evaluations += 1
         self.prefetch(effect, values, runs)
-        return [self.gap_of(effect, values, i) for i in runs]
+        return [self.gap_of(effect, values, i, search=search) for i in runs]
 
     def ground_distance_m(self) -> dict:
         """Distance from the track centreline (m) of every ground sensor, by name."""

@@ -13,7 +13,7 @@ The runs, their whole measured span and their alignment: :class:`~urva_exudyn.di
 Fit of one effect (:func:`fit_effect`):
 
 1. its grid (:meth:`~urva_exudyn.diagnosis.effects.Effect.grid`: a few
-   starting points; integer parameters such as a sleeper index only there)
+   starting points; integer parameters such as a sleeper index start there)
    is evaluated on the fitted runs and the best point kept;
 2. from it (unless the effect estimates its parameters itself, ``refine`` False:
    ``rail_roughness`` with a measured realisation), the continuous parameters are refined by
@@ -24,7 +24,17 @@ Fit of one effect (:func:`fit_effect`):
    continuous parameters) model evaluations (each one
    simulation of every fitted run, pass-bys cached); the best evaluated
    point is the result;
-3. the gap at the result on the fitted and on the held-out runs.
+3. the integer parameters are searched next to the result
+   (:meth:`~urva_exudyn.diagnosis.model.Effect.neighbours`: each one step
+   either way; a void shifted by a sleeper, or one longer or shorter at
+   either end), the continuous ones held: the fit moves to the best
+   neighbour while one lowers the fitted runs' gap by at least
+   ``INTEGER_MIN_GAIN_DB`` (at most ``INTEGER_ROUNDS`` moves), and after a
+   move step 2 is repeated from there.
+   A grid places a void where the residual points, which can be its far
+   end (a four-sleeper void found as two, benchmarks/README); the grid alone
+   never corrects that.  Not run from a given start (the backfit);
+4. the gap at the result on the fitted and on the held-out runs.
 
 Before its fit, each effect is :meth:`~urva_exudyn.diagnosis.effects.Effect.prepared`
 on the fitted runs (``rail_roughness`` estimates the measured realisation
@@ -179,7 +189,8 @@ __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
            "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
            "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity",
-           "vetoed", "decide", "rank_effects", "forward_selection", "backfit", "BACKFIT_SHARE"]
+           "vetoed", "decide", "rank_effects", "forward_selection", "backfit", "BACKFIT_SHARE", "INTEGER_ROUNDS",
+           "INTEGER_MIN_GAIN_DB", "REALIGNED_NOTE_MS"]
 
 MIN_REDUCTION_DB = 0.5
 MIN_RELATIVE_REDUCTION = 0.2
@@ -202,6 +213,14 @@ BACKFIT_SHARE = 0.5
 COMBINE_CANDIDATES = 3
 #: model evaluations of the least-squares refinement: None = 4 (n_free + 1)
 DEFAULT_MAX_EVALUATIONS = None
+#: a fit's alignment this far (ms) from the base model's is noted in its result
+REALIGNED_NOTE_MS = 1.0
+#: the integer search moves at most this many times to a better neighbour (:func:`fit_effect`, step 3)
+INTEGER_ROUNDS = 3
+#: ... and only to one that lowers the fitted runs' gap by at least this, dB: a tenth of the decision's
+#: smallest threshold (MIN_REDUCTION_DB), so that a move which changes nothing measurable is not taken (a
+#: further wheel group beyond the record's end gained 0.0004 dB on a campaign with one)
+INTEGER_MIN_GAIN_DB = 0.1 * MIN_REDUCTION_DB
 
 
 def split_runs(runs: Sequence) -> tuple[tuple[int, ...], tuple[int, ...]]:
@@ -319,10 +338,11 @@ def _did_not_converge(error: Exception) -> bool:
                                               and str(error).startswith(SolverError.__name__))
 
 
-def _gaps_or_none(ev: Evaluator, effect: Effect, values: Mapping[str, float], runs: Sequence[int]):
+def _gaps_or_none(ev: Evaluator, effect: Effect, values: Mapping[str, float], runs: Sequence[int], *,
+                  search: bool = False):
     """``ev.gaps(...)``, or None when a pass-by of these parameters does not converge."""
     try:
-        return ev.gaps(effect, values, runs)
+        return ev.gaps(effect, values, runs, search=search)
     except (SolverError, TaskFailed) as error:
         if _did_not_converge(error):
             return None
@@ -364,53 +384,49 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
     base = base or _base_gaps(ev, fit_runs, heldout_runs)
     evaluations_before = ev.evaluations
     best_values, best_gap = effect.defaults(), math.inf
+    unconverged = 0
     if effect.parameters:
-        unconverged = 0
         for point in [dict(start)] if start is not None else effect.grid(ev.models[fit_runs[0]]):
-            gaps = _gaps_or_none(ev, effect, point, fit_runs)
+            gaps = _gaps_or_none(ev, effect, point, fit_runs, search=True)
             if gaps is None:          # a point outside the model (its pass-by does not converge): skipped
                 unconverged += 1
                 continue
             g = scalar_gap(gaps)
             if g < best_gap:
                 best_values, best_gap = dict(point), g
+        if math.isfinite(best_gap):
+            _anchor(ev, effect, best_values, fit_runs)        # the refinement aligns near the best point's
         free = [p for p in effect.parameters if not p.integer] if effect.refine else []
+        budget = 4 * (len(free) + 1) if max_evaluations is None else int(max_evaluations)
         if free:
-            budget = 4 * (len(free) + 1) if max_evaluations is None else int(max_evaluations)
-            state = {"values": best_values, "gap": best_gap, "left": budget, "unconverged": 0}
-            fixed = dict(best_values)
-
-            def fun(u):
-                if state["left"] <= 0:
-                    raise _Budget
-                state["left"] -= 1
-                v = dict(fixed)
-                v.update({p.name: p.from_unit(x) for p, x in zip(free, u)})
-                gaps = _gaps_or_none(ev, effect, v, fit_runs)
-                if gaps is None:      # the refinement left the model: keep the best point so far
-                    state["unconverged"] += 1
-                    raise _Budget
-                g = scalar_gap(gaps)
-                if g < state["gap"]:
-                    state["values"], state["gap"] = v, g
-                return residual_vector(gaps)
-
-            u0 = np.array([min(0.999, max(0.001, p.to_unit(best_values[p.name]))) for p in free])
-            try:
-                least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=DIFF_STEP, method="trf", x_scale=1.0,
-                              xtol=1e-3, ftol=1e-3, gtol=1e-6)
-            except _Budget:
-                pass
-            best_values, best_gap = state["values"], state["gap"]
-            unconverged += state["unconverged"]
+            best_values, best_gap, left_out = _refined(ev, effect, free, best_values, best_gap, fit_runs, budget)
+            unconverged += left_out
+        if start is None and math.isfinite(best_gap):
+            moved_values, moved_gap, left_out = _integer_search(ev, effect, best_values, best_gap, fit_runs)
+            unconverged += left_out
+            if moved_gap < best_gap:
+                best_values, best_gap = moved_values, moved_gap
+                _anchor(ev, effect, best_values, fit_runs)
+                if free:
+                    best_values, best_gap, left_out = _refined(ev, effect, free, best_values, best_gap, fit_runs,
+                                                               budget)
+                    unconverged += left_out
         if not math.isfinite(best_gap):
             best_values = effect.defaults()
-            best_gap = scalar_gap(ev.gaps(effect, best_values, fit_runs))
-    else:
-        unconverged = 0
-        best_gap = scalar_gap(ev.gaps(effect, {}, fit_runs))
-    held_gaps = _gaps_or_none(ev, effect, best_values, heldout_runs)
+    moved_ms, changed = _anchor(ev, effect, best_values, fit_runs)       # the result's own alignment
+    if changed or not math.isfinite(best_gap):
+        best_gap = scalar_gap(ev.gaps(effect, best_values, fit_runs))
+    held_gaps = None
+    try:
+        moved_ms.update(_anchor(ev, effect, best_values, heldout_runs)[0])
+        held_gaps = _gaps_or_none(ev, effect, best_values, heldout_runs)
+    except (SolverError, TaskFailed) as error:
+        if not _did_not_converge(error):
+            raise
     notes = [f"{unconverged} trial point(s) left out: their pass-by did not converge"] if unconverged else []
+    far = {name: ms for name, ms in moved_ms.items() if abs(ms) >= REALIGNED_NOTE_MS}
+    if far:
+        notes.append("aligned anew with it: " + ", ".join(f"{name} {ms:+.1f} ms" for name, ms in far.items()))
     if held_gaps is None:         # the fitted values lie outside the model for a held-out run: not judged
         held, balanced = math.inf, math.inf
         by_sensor = {k: math.inf for k in base["by_sensor"]}
@@ -428,6 +444,98 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
         veto = f"vetoed: it acts on the source but makes {worse} worse, which matches without it"
         fit = EffectFit(**{**fit.__dict__, "vetoed": True, "note": "; ".join(filter(None, (veto, fit.note)))})
     return fit
+
+
+def _anchor(ev: Evaluator, effect: Effect, values: Mapping[str, float], runs: Sequence[int]) -> tuple[dict, bool]:
+    """Search each run's alignment over the whole record with ``effect`` at ``values`` and anchor the
+    effect's later evaluations there (:meth:`~urva_exudyn.diagnosis.evaluator.Evaluator.set_anchor`).
+
+    Returns
+    -------
+    (dict, bool)
+        Run name -> the anchor's distance from the base model's shift (ms), and whether an anchor moved
+        (by half a sample or more: the effect's gaps there are new).
+    """
+    ev.prefetch(effect, values, runs)
+    moved, changed = {}, False
+    for i in runs:
+        a, _ = ev.aligned(effect, values, i, search=True)
+        changed |= abs(float(a.shift_s) - ev.anchor_s(effect, i)) * ev.runs[i].rate_hz >= 0.5
+        ev.set_anchor(effect, i, a.shift_s)
+        moved[ev.runs[i].name] = 1e3 * (float(a.shift_s) - ev.shift_s[i])
+    return moved, changed
+
+
+def _refined(ev: Evaluator, effect: Effect, free, values: Mapping[str, float], gap: float,
+             fit_runs: Sequence[int], budget: int) -> tuple[dict, float, int]:
+    """Step 2 of the fit (module docstring): least squares on the continuous parameters ``free`` from
+    ``values``, at most ``budget`` model evaluations; the best point evaluated.
+
+    Returns
+    -------
+    (dict, float, int)
+        The best values, their gap on the fitted runs, and how many trial points were left out (their
+        pass-by did not converge: the refinement stops there).
+    """
+    state = {"values": dict(values), "gap": gap, "left": budget, "unconverged": 0}
+    fixed = dict(values)
+
+    def fun(u):
+        if state["left"] <= 0:
+            raise _Budget
+        state["left"] -= 1
+        v = dict(fixed)
+        v.update({p.name: p.from_unit(x) for p, x in zip(free, u)})
+        gaps = _gaps_or_none(ev, effect, v, fit_runs)
+        if gaps is None:      # the refinement left the model: keep the best point so far
+            state["unconverged"] += 1
+            raise _Budget
+        g = scalar_gap(gaps)
+        if g < state["gap"]:
+            state["values"], state["gap"] = v, g
+        return residual_vector(gaps)
+
+    u0 = np.array([min(0.999, max(0.001, p.to_unit(values[p.name]))) for p in free])
+    try:
+        least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=DIFF_STEP, method="trf", x_scale=1.0,
+                      xtol=1e-3, ftol=1e-3, gtol=1e-6)
+    except _Budget:
+        pass
+    return state["values"], state["gap"], state["unconverged"]
+
+
+def _integer_search(ev: Evaluator, effect: Effect, values: Mapping[str, float], gap: float,
+                    fit_runs: Sequence[int], rounds: int | None = None) -> tuple[dict, float, int]:
+    """Step 3 of the fit (module docstring): move to the best neighbour on the integer parameters
+    (:meth:`~urva_exudyn.diagnosis.model.Effect.neighbours`) while it lowers the fitted runs' gap by at
+    least :data:`INTEGER_MIN_GAIN_DB`, at most ``rounds`` moves (default :data:`INTEGER_ROUNDS`).
+
+    Returns
+    -------
+    (dict, float, int)
+        The values reached, their gap, and how many neighbours were left out (their pass-by did not
+        converge).
+    """
+    values, unconverged, tried = dict(values), 0, set()
+    for _ in range(INTEGER_ROUNDS if rounds is None else rounds):
+        tried.add(effect.record_key(values))
+        moved, best = None, gap
+        for point in effect.neighbours(values):
+            key = effect.record_key(point)
+            if key in tried:
+                continue
+            tried.add(key)
+            gaps = _gaps_or_none(ev, effect, point, fit_runs, search=True)
+            if gaps is None:
+                unconverged += 1
+                continue
+            g = scalar_gap(gaps)
+            if g < best:
+                moved, best = point, g
+        if moved is None or best > gap - INTEGER_MIN_GAIN_DB:
+            break
+        values, gap = moved, best
+    return values, gap, unconverged
 
 
 def vetoed(fit: EffectFit) -> str:

@@ -517,6 +517,37 @@ class Effect:
         return [self.defaults()]
 
     @property
+    def alignment_keys(self) -> tuple:
+        """Keys of the alignment anchors its evaluations use, its own first
+        (:meth:`~urva_exudyn.diagnosis.evaluator.Evaluator.anchor_s`): its name."""
+        return (self.name,)
+
+    def neighbours(self, values: Mapping[str, float]) -> list[dict]:
+        """The points next to ``values`` on the integer parameters, for the fit's integer search.
+
+        Default: each integer parameter one step down and one up, inside its bounds, the other
+        parameters as given.  An effect whose integer parameters move together overrides it (a void's
+        ends: :meth:`~urva_exudyn.diagnosis.effects.VoidedSleeper.neighbours`).
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            A full parameter set (SI units).
+
+        Returns
+        -------
+        list of dict
+            The neighbouring points (empty when the effect has no integer parameter).
+        """
+        out = []
+        for p in self.parameters:
+            if p.integer:
+                for step in (-1.0, 1.0):
+                    if p.lower <= values[p.name] + step <= p.upper:
+                        out.append({**values, p.name: float(values[p.name] + step)})
+        return out
+
+    @property
     def refine(self) -> bool:
         """Whether the fit refines the best grid point by least squares (False: the effect's grid
         point is its own estimate, e.g. a maximum-likelihood one)."""
@@ -815,6 +846,14 @@ class OnTop(Effect):
 
     def grid(self, model: RunModel) -> list[dict]:
         return self.top.grid(model)
+
+    def neighbours(self, values: Mapping[str, float]) -> list[dict]:
+        return self.top.neighbours(values)
+
+    @property
+    def alignment_keys(self) -> tuple:
+        """The pair's own anchor first, then ``under``'s (its fit's alignment is where the pair starts)."""
+        return (("on_top", self.under.name, self.top.name), *self.under.alignment_keys)
 
     def own_uncertainty(self, values: Mapping[str, float]) -> dict | None:
         return self.top.own_uncertainty(values)
