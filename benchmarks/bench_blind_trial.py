@@ -20,7 +20,7 @@ Exits 1 when fewer than 16 of 18 are named right or the median reduction is
 below 0.6 (the targets for the full trial).
 
     python benchmarks/bench_blind_trial.py [--effects E ...] [--per-effect 2] [--seed 5]
-        [--mode model_form_error|inverse] [--no-realistic] [--catalogue E ...]
+        [--mode model_form_error|inverse] [--no-realistic] [--catalogue E ...] [--save DIR] [--keep DIR]
 """
 from __future__ import annotations
 
@@ -83,6 +83,8 @@ def main() -> int:
     parser.add_argument("--no-realistic", action="store_true")
     parser.add_argument("--save", default=None,
                         help="folder: write each winner's Jacobian, residual and clusters (npz) for other estimates")
+    parser.add_argument("--keep", default=None,
+                        help="folder: keep each campaign (measurement, sealed truth, diagnosis) in a subfolder")
     parser.add_argument("--catalogue", nargs="+", default=None,
                         help="effects the diagnosis fits (default: all; a subset is faster, and says less)")
     args = parser.parse_args()
@@ -99,7 +101,8 @@ def main() -> int:
             started = time.perf_counter()
             FORMER.clear()
             with tempfile.TemporaryDirectory() as tmp:
-                result = blind_trial(scenario, tmp, effects=[effect], seed=args.seed + 100 * j + k,
+                folder = Path(args.keep) / f"{effect}_seed{args.seed + 100 * j + k}" if args.keep else tmp
+                result = blind_trial(scenario, folder, effects=[effect], seed=args.seed + 100 * j + k,
                                      mode=args.mode, realistic=not args.no_realistic,
                                      diagnose_options={"effects": args.catalogue} if args.catalogue else None)
             case = result.cases[0]

@@ -150,11 +150,10 @@ def test_an_effect_wins_only_when_no_effect_at_another_stage_explains_the_gap_wi
 
 
 
-@pytest.mark.parametrize("pair_gap, accepted", [(1.0, True), (1.9, False)])
-def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair_gap, accepted):
-    """The stage rule's pair path in rank_effects: the best effect and its rival at another stage are
-    tried as a pair (rival first on top); the pair is the answer if it passes the second threshold,
-    else ``none``.  The fits are given (no model), so this checks the decision, not the physics."""
+def _given_ranking(monkeypatch, stages, single, on_top):
+    """rank_effects over effects whose fits are given (no model): ``single`` and ``on_top`` (fitted on
+    top of the winner) are the held-out gaps by effect name, the base model's is 4 dB, the noise 0.3 dB;
+    this checks the decision, not the physics."""
     from dataclasses import dataclass
 
     from urva_exudyn.diagnosis import fit
@@ -164,9 +163,6 @@ def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair
     class Given(Effect):
         def prepared(self, ev, fit_runs):
             return self
-
-    single = {"soil_layer": 2.0, "track_stiffness": 2.5, "soil_damping": 3.6}   # layer and stiffness tie
-    on_top = {"track_stiffness": pair_gap, "soil_damping": 1.95}
 
     def given_fit(ev, effect, fit_runs, held_runs, *, max_evaluations=None, base=None):
         gap = on_top[effect.name] if isinstance(effect, OnTop) else single[effect.name]
@@ -183,9 +179,19 @@ def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair
     runs = [SimpleNamespace(name=f"r{k}", conditions=SimpleNamespace(speed_m_s=v, tyre_stiffness_n_per_m=t))
             for k, (v, t) in enumerate(((5.56, 1.45e8), (5.56, 1.3e7), (8.33, 1.45e8), (8.33, 1.3e7)))]
     ev = SimpleNamespace(runs=runs, gaps=lambda *args: [])
-    effects = [Given(name=n, stage=s) for n, s in (("soil_layer", "soil"), ("track_stiffness", "track"),
-                                                     ("soil_damping", "soil"))]
-    ranking = fit.rank_effects(ev, effects)
+    return fit.rank_effects(ev, [Given(name=n, stage=stage) for n, stage in stages.items()])
+
+
+@pytest.mark.parametrize("pair_gap, accepted", [(1.0, True), (1.9, False)])
+def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair_gap, accepted):
+    """The stage rule's pair path in rank_effects: the best effect and its rival at another stage are
+    tried as a pair (rival first on top); the pair is the answer if it passes the second threshold,
+    else ``none``."""
+    from urva_exudyn.diagnosis import fit
+
+    ranking = _given_ranking(monkeypatch, {"soil_layer": "soil", "track_stiffness": "track", "soil_damping": "soil"},
+                             {"soil_layer": 2.0, "track_stiffness": 2.5, "soil_damping": 3.6},  # layer, stiffness tie
+                             {"track_stiffness": pair_gap, "soil_damping": 1.95})
     assert ranking.threshold_db == pytest.approx(0.8)                     # 0.2 x 4 dB; the tie is 0.5 dB
     assert [f.effect for f in ranking.combination.tried][:1] == ["track_stiffness"]   # the rival first
     assert fit.threshold_db(2.0, 0.3) == pytest.approx(0.5)              # the second step's threshold
@@ -196,6 +202,27 @@ def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair
     else:
         assert ranking.winner == "none" and ranking.fits[0].effect == "none"
         assert ranking.combination.names == ()
+
+
+@pytest.mark.parametrize("rival_gap, accepted", [(2.0, True), (1.7, False)])
+def test_a_second_effect_is_named_only_when_no_effect_at_another_stage_explains_it_within_the_threshold(
+        monkeypatch, rival_gap, accepted):
+    """The stage rule at the second step: a flat on top of a void shrinks the gap by the second threshold
+    (2.0 -> 1.4 dB against 0.5), but a soil damping on top of the void leaving 1.7 dB explains it within
+    0.5 dB at another stage, so that no second effect is named (a model-form error is taken up by effects at
+    every stage alike); leaving 2.0 dB it does not."""
+    ranking = _given_ranking(monkeypatch, {"voided_sleeper": "track", "wheel_flat": "source", "soil_damping": "soil"},
+                             {"voided_sleeper": 2.0, "wheel_flat": 3.0, "soil_damping": 3.2},
+                             {"wheel_flat": 1.4, "soil_damping": rival_gap})
+    assert ranking.winner == "voided_sleeper"
+    combo = ranking.combination
+    assert combo.threshold_db == pytest.approx(0.5)
+    if accepted:
+        assert combo.names == ("voided_sleeper", "wheel_flat") and combo.note == ""
+    else:
+        assert combo.names == ("voided_sleeper",) and len(combo.steps) == 2
+        assert "soil_damping" in combo.note and "wheel_flat" in combo.note
+        assert combo.to_json()["note"] == combo.note
 
 
 def test_none_wins_when_no_effect_shrinks_the_heldout_gap_by_the_threshold():
