@@ -160,9 +160,12 @@ class VoidedSleeper(Effect):
         return dataclasses.replace(self, located_offset=offset)
 
     def grid(self, model):
-        """Voids of 1-4 sleepers softened (ratio 0.1) and 2 hanging (gap 1 mm) centred where the residual
-        points (the step's sleeper when it points nowhere), and 2 softened at the step's if that differs:
-        at most 6 pass-bys per fitted run (a pass-by of a whole record costs seconds).
+        """Voids of 1-4 sleepers softened (ratio 0.1), centred where the residual points and one sleeper
+        before, 2 hanging (gap 1 mm) centred there (the step's sleeper when it points nowhere), and 2
+        softened at the step's if that differs: at most 10 pass-bys per fitted run (a pass-by of a whole
+        record costs seconds).  The residual's peak lay at or past the void's far end in the campaigns
+        looked at (a four-sleeper void from -1 located at +2, a one-sleeper void at +1 located at +2),
+        hence the centres one sleeper before it too; the fit's integer search moves on from the best.
 
         Parameters
         ----------
@@ -180,12 +183,12 @@ class VoidedSleeper(Effect):
             return min(hi, max(lo, centre - (n - 1) // 2))
 
         c = self.located_offset if self.located_offset is not None else 0
-        points = [{"sleeper_offset": first(c, n), "count": n, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0}
-                  for n in range(1, VOID_MAX_SLEEPERS + 1)]
+        starts = dict.fromkeys((first(c, n) - back, n) for n in range(1, VOID_MAX_SLEEPERS + 1) for back in (0, 1)
+                               if first(c, n) - back >= lo)
+        points = [{"sleeper_offset": a, "count": n, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0} for a, n in starts]
         points.append({"sleeper_offset": first(c, 2), "count": 2, "stiffness_ratio": 1.0, "ballast_gap_m": 1e-3})
-        if c != 0:
-            points.append({"sleeper_offset": first(0, 2), "count": 2, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0})
-        return points
+        points.append({"sleeper_offset": first(0, 2), "count": 2, "stiffness_ratio": 0.1, "ballast_gap_m": 0.0})
+        return list({tuple(p.values()): p for p in points}.values())         # each point once
 
     def neighbours(self, values):
         """The voids one sleeper away from ``values``: shifted by one, or one longer or shorter at
