@@ -1040,9 +1040,9 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
             if use_refit:
                 std = parameter_uncertainty(ev, OnTop.of(effects[best.effect], best.parameters,
                                                          effects[first.effect]), refit.parameters, fit_runs)
-                note = f"refitted on top of {best.effect} (one backfitting step)"
+                refitted = f"refitted on top of {best.effect} (one backfitting step)"
                 accepted = [EffectFit(**{**refit.__dict__, "uncertainty": std,
-                                         "note": "; ".join(filter(None, (note, refit.note)))})]
+                                         "note": "; ".join(filter(None, (refitted, refit.note)))})]
                 under = (effects[first.effect], dict(refit.parameters))
             std = parameter_uncertainty(ev, OnTop.of(under[0], under[1], effects[best.effect]), best.parameters,
                                         fit_runs)
