@@ -204,27 +204,6 @@ def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair
         assert ranking.combination.names == ()
 
 
-@pytest.mark.parametrize("rival_gap, accepted", [(2.0, True), (1.7, False)])
-def test_a_second_effect_is_named_only_when_no_effect_at_another_stage_explains_it_within_the_threshold(
-        monkeypatch, rival_gap, accepted):
-    """The stage rule at the second step: a flat on top of a void shrinks the gap by the second threshold
-    (2.0 -> 1.4 dB against 0.5), but a soil damping on top of the void leaving 1.7 dB explains it within
-    0.5 dB at another stage, so that no second effect is named (a model-form error is taken up by effects at
-    every stage alike); leaving 2.0 dB it does not."""
-    ranking = _given_ranking(monkeypatch, {"voided_sleeper": "track", "wheel_flat": "source", "soil_damping": "soil"},
-                             {"voided_sleeper": 2.0, "wheel_flat": 3.0, "soil_damping": 3.2},
-                             {"wheel_flat": 1.4, "soil_damping": rival_gap})
-    assert ranking.winner == "voided_sleeper"
-    combo = ranking.combination
-    assert combo.threshold_db == pytest.approx(0.5)
-    if accepted:
-        assert combo.names == ("voided_sleeper", "wheel_flat") and combo.note == ""
-    else:
-        assert combo.names == ("voided_sleeper",) and len(combo.steps) == 2
-        assert "soil_damping" in combo.note and "wheel_flat" in combo.note
-        assert combo.to_json()["note"] == combo.note
-
-
 def test_none_wins_when_no_effect_shrinks_the_heldout_gap_by_the_threshold():
     fits = [_fit("none", 4.0), _fit("soil_damping", 3.5), _fit("soil_layer", 3.9)]
     ranked, winner, threshold = decide(fits, 4.0, noise_db=0.3)

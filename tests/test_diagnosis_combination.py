@@ -44,5 +44,4 @@ def test_a_wheel_flat_and_a_soil_damping_change_are_reported_as_that_pair(tmp_pa
             fitted, std = found[name]["parameters"][parameter], found[name]["parameters_std"][parameter]
             assert abs(fitted - value) <= 2 * std, (name, parameter, fitted, std, value)
     assert "backfitting" in found[names[0]]["note"]
-    assert "note" not in out["combination"]           # the pair is named: no reason why none is
     assert [f["effect"] for f in out["ranking"]][0] == names[0]          # ranking kept as it was

@@ -87,15 +87,9 @@ threshold but reaches at least ``BACKFIT_SHARE`` of it, the winner is
 refitted on top of the second from its own values (:func:`backfit`: one step
 of coordinate descent towards the joint fit), and the pair is judged with
 the better of the two.  A pair that passes without it is accepted as it is
-(the winner's parameters those of its single fit), for time.  The second
-step obeys the stage rule too: the best other effect fitted on top, acting
-at another stage than the second, must leave a gap larger than the pair's
-by the second threshold; else no second effect is named.  Before this rule,
-under model-form error, 3 of 10 effect campaigns of a blind trial got a
-second effect they did not hold (a wheel flat on top of two voids that were
-not located, a soil damping on top of a flat); on the campaign that holds a
-flat and a soil damping (catalogue of five) the pair left 0.94 dB and the
-best rival at another stage on top (a void) 3.52 dB.
+(the winner's parameters those of its single fit), for time.  The stage
+rule is not applied to the second step (measured: it cost a blind-trial
+campaign its right answer, benchmarks/README).
 ``diagnosis.json`` keeps ``ranking`` (single effects) and adds
 ``combination``.
 
@@ -823,15 +817,12 @@ class Combination:
         The second effects fitted on top of the first, best first.
     threshold_db : float
         The reduction the second step had to reach, dB (NaN when none was tried).
-    note : str
-        Why the best second effect was not accepted although it passed the threshold ('' otherwise).
     """
 
     effects: tuple = ()
     steps: tuple = ()
     tried: tuple = ()
     threshold_db: float = math.nan
-    note: str = ""
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -847,8 +838,7 @@ class Combination:
                 "steps": [dict(s) for s in self.steps],
                 "second_threshold_db": None if math.isnan(self.threshold_db) else self.threshold_db,
                 "tried": [{"effect": f.effect, "parameters": dict(f.parameters),
-                           "heldout_balanced_gap_after": f.decision_after, "vetoed": f.vetoed} for f in self.tried],
-                **({"note": self.note} if self.note else {})}
+                           "heldout_balanced_gap_after": f.decision_after, "vetoed": f.vetoed} for f in self.tried]}
 
 
 @dataclass(frozen=True)
@@ -972,10 +962,7 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
                       candidates: int | None = COMBINE_CANDIDATES) -> Combination:
     """After the best single effect, fit the next ones on top of it; accept the best pair only if it
     shrinks the held-out gap again by the threshold, the same rule (:func:`threshold_db`) applied to the gap
-    left after the first effect, and at least ``threshold``'s noise part (and is not vetoed), and only if
-    the second effect names a stage of the path: the best other one on top acting at another stage must
-    leave a gap larger than the pair's by that threshold too (the stage rule, :func:`stage_ambiguity`,
-    applied to the second step; otherwise :attr:`Combination.note` says why none is named).
+    left after the first effect, and at least ``threshold``'s noise part (and is not vetoed).
 
     Parameters
     ----------
@@ -1019,7 +1006,7 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
         fit = fit_effect(ev, top, fit_runs, held_runs, max_evaluations=max_evaluations, base=start)
         tried.append(fit)
     tried.sort(key=lambda f: f.decision_after)
-    accepted, note = [first], ""
+    accepted = [first]
     best = next((f for f in tried if not f.vetoed), None)
     second_threshold = threshold_db(first.decision_after, noise_db)
     if best is not None:
@@ -1028,15 +1015,7 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
             refit = backfit(ev, effects, first, best, fit_runs, held_runs, max_evaluations=max_evaluations)
         use_refit = refit is not None and refit.decision_after < best.decision_after
         pair = refit if use_refit else best                       # the fit whose gaps are the pair's
-        rival = next((f for f in tried if f is not best and not f.vetoed and f.stage != best.stage), None)
-        passes = first.decision_after - pair.decision_after >= second_threshold
-        if passes and rival is not None and rival.decision_after - pair.decision_after < second_threshold:
-            passes = False                                        # the second step names no stage either
-            note = (f"{best.effect} on top passes the threshold ({first.decision_after:.2f} -> "
-                    f"{pair.decision_after:.2f} dB) but {rival.effect}, at another stage of the path, leaves "
-                    f"{rival.decision_after:.2f} dB, within {second_threshold:.2f} dB of it: no second effect "
-                    f"is named")
-        if passes:
+        if first.decision_after - pair.decision_after >= second_threshold:
             if use_refit:
                 std = parameter_uncertainty(ev, OnTop.of(effects[best.effect], best.parameters,
                                                          effects[first.effect]), refit.parameters, fit_runs)
@@ -1049,7 +1028,7 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
             accepted.append(EffectFit(**{**best.__dict__, "uncertainty": std}))
             steps.append({"effects": [first.effect, best.effect], "heldout_gap": pair.heldout_gap_after,
                           "heldout_balanced_gap": pair.decision_after})
-    return Combination(tuple(accepted), tuple(steps), tuple(tried), second_threshold, note)
+    return Combination(tuple(accepted), tuple(steps), tuple(tried), second_threshold)
 
 
 def backfit(ev: Evaluator, effects: Mapping[str, Effect], first: EffectFit, second: EffectFit,
@@ -1162,8 +1141,7 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
             winner = ranked[0].effect                  # accepted as a pair across the two stages
         else:
             ranked, winner = _none_first(ranked), "none"
-            combination = Combination((), combination.steps[:1], combination.tried, combination.threshold_db,
-                                      combination.note)
+            combination = Combination((), combination.steps[:1], combination.tried, combination.threshold_db)
     names = tuple(ev.runs[i].name for i in fit_runs), tuple(ev.runs[i].name for i in held_runs)
     return Ranking(tuple(ranked), winner, threshold, noise, names[0], names[1], set(fit_runs) == set(held_runs),
                    prepared, combination)

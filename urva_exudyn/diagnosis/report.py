@@ -410,9 +410,7 @@ def markdown_report(d: Diagnosis, figures) -> str:
             lines += [f"- accepted: {f.effect} ("
                       + ", ".join(_fmt_param(n, v, (f.uncertainty or {}).get(n)) for n, v in f.parameters.items())
                       + (f"; {f.note}" if f.note else "") + ")" for f in combo.effects]
-        if combo.note:
-            lines.append(f"- {combo.note}")
-        elif combo.tried and len(combo.effects) < 2:
+        if combo.tried and len(combo.effects) < 2:
             best = combo.tried[0]
             lines.append(f"- no second effect shrinks it by {combo.threshold_db:.2f} dB again (best on top: "
                          f"{best.effect}, {best.decision_after:.2f} dB)")
