@@ -19,6 +19,11 @@ standard deviations.
 Exits 1 when fewer than 16 of 18 are named right or the median reduction is
 below 0.6 (the targets for the full trial).
 
+``--keep DIR`` keeps each campaign in its own folder with its score
+(``scored.json``); the same command run again reads back the campaigns
+already scored there and makes only the others, so a trial that was cut off
+resumes (with the same options: a score made with others is refused).
+
     python benchmarks/bench_blind_trial.py [--effects E ...] [--per-effect 2] [--seed 5]
         [--mode model_form_error|inverse] [--no-realistic] [--catalogue E ...] [--save DIR] [--keep DIR]
 """
@@ -26,7 +31,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
+import shutil
 import sys
 import tempfile
 import time
@@ -35,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from urva_exudyn.diagnosis import fit as fitting
-from urva_exudyn.diagnosis.blind import DRAW, MODES, TRIAL_OVERRIDES, TrialResult, blind_trial
+from urva_exudyn.diagnosis.blind import DRAW, MODES, TRIAL_OVERRIDES, CaseResult, TrialResult, blind_trial
 from urva_exudyn.scenario import load_scenario
 
 #: the independent-cells standard deviations of each parameter_uncertainty call, (effect name, {name: std})
@@ -74,6 +81,53 @@ def _distances(case) -> str:
     return ", ".join(out) or "-"
 
 
+#: a kept campaign's score (``--keep``): a trial run again reads it back instead of diagnosing anew
+SCORED = "scored.json"
+
+
+def _campaign(scenario, args, effect: str, seed: int, kept: Path | None):
+    """Make, diagnose and score one campaign; with ``kept``, in that folder, then its score written there."""
+    started = time.perf_counter()
+    FORMER.clear()
+    if kept is not None and kept.exists():
+        shutil.rmtree(kept)                      # a campaign cut off before its score: made anew
+    with tempfile.TemporaryDirectory() as tmp:
+        result = blind_trial(scenario, kept or tmp, effects=[effect], seed=seed, mode=args.mode,
+                             realistic=not args.no_realistic,
+                             diagnose_options={"effects": args.catalogue} if args.catalogue else None)
+    case = result.cases[0]
+    # the winner's std is the first one the diagnosis computes (the forward selection's come after)
+    former = FORMER[0][1] if FORMER and FORMER[0][0] == case.diagnosed else {}
+    if args.save and FORMER and FORMER[0][0] == case.diagnosed and FORMER[0][2] is not None:
+        Path(args.save).mkdir(parents=True, exist_ok=True)
+        truth = [float(case.truth_parameters.get(n, math.nan)) for n in FORMER[0][2]["names"]]
+        np.savez(Path(args.save) / f"{effect}_seed{seed}.npz", truth=truth, **FORMER[0][2])
+    wall = time.perf_counter() - started
+    if kept is not None:
+        partial = kept / (SCORED + ".partial")
+        partial.write_text(json.dumps({"options": _options(args), "case": case.__dict__, "former_std": former,
+                                       "wall_s": wall}, indent=1, default=lambda value: value.item()))
+        partial.replace(kept / SCORED)
+    return case, former, wall
+
+
+def _options(args) -> dict:
+    """The options a kept score was made with (a resumed trial must use the same)."""
+    return {"mode": args.mode, "realistic": not args.no_realistic, "catalogue": args.catalogue}
+
+
+def _read_scored(kept: Path, args):
+    """A kept campaign's score (:func:`_campaign`): (case, former std, wall s).
+
+    Raises SystemExit when it was made with other options than ``args``'s."""
+    data = json.loads((kept / SCORED).read_text())
+    if data.get("options") != _options(args):
+        raise SystemExit(f"{kept / SCORED} was made with {data.get('options')}, not {_options(args)}: "
+                         "use another --keep folder, or the same options")
+    case = CaseResult(**{**data["case"], "combination": tuple(data["case"]["combination"])})
+    return case, data["former_std"], data["wall_s"]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--effects", nargs="+", default=list(DRAW))
@@ -98,27 +152,19 @@ def main() -> int:
     cases, former_cases = [], []
     for k, effect in enumerate(args.effects):
         for j in range(args.per_effect):
-            started = time.perf_counter()
-            FORMER.clear()
-            with tempfile.TemporaryDirectory() as tmp:
-                folder = Path(args.keep) / f"{effect}_seed{args.seed + 100 * j + k}" if args.keep else tmp
-                result = blind_trial(scenario, folder, effects=[effect], seed=args.seed + 100 * j + k,
-                                     mode=args.mode, realistic=not args.no_realistic,
-                                     diagnose_options={"effects": args.catalogue} if args.catalogue else None)
-            case = result.cases[0]
+            seed = args.seed + 100 * j + k
+            kept = Path(args.keep) / f"{effect}_seed{seed}" if args.keep else None
+            resumed = kept is not None and (kept / SCORED).is_file()
+            if resumed:
+                case, former, wall = _read_scored(kept, args)
+            else:
+                case, former, wall = _campaign(scenario, args, effect, seed, kept)
             cases.append(case)
-            # the winner's std is the first one the diagnosis computes (the forward selection's come after)
-            former = FORMER[0][1] if FORMER and FORMER[0][0] == case.diagnosed else {}
-            if args.save and FORMER and FORMER[0][0] == case.diagnosed and FORMER[0][2] is not None:
-                Path(args.save).mkdir(parents=True, exist_ok=True)
-                truth = [float(case.truth_parameters.get(n, math.nan)) for n in FORMER[0][2]["names"]]
-                np.savez(Path(args.save) / f"{effect}_seed{args.seed + 100 * j + k}.npz", truth=truth,
-                         **FORMER[0][2])
             former_cases.append(dataclasses.replace(case, parameters_std=former))
             print(f"| {effect} | {case.diagnosed} | {' + '.join(case.combination) or '-'} | "
                   f"{case.heldout_gap_before:.2f} | {case.heldout_gap_after:.2f} | {case.heldout_reduction:.2f} | "
                   f"{_distances(case)} ({_distances(former_cases[-1])}) | "
-                  f"{time.perf_counter() - started:.0f} |", flush=True)
+                  f"{wall:.0f}{' (read back)' if resumed else ''} |", flush=True)
     fitting.parameter_uncertainty = _calibrated
     trial = TrialResult(tuple(cases), tuple(args.effects), {})
     inside, total = trial.coverage

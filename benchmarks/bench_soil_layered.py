@@ -9,7 +9,9 @@
     plain loop over frequencies: per frequency the kernel on a uniform real wavenumber grid, the
     Boussinesq term subtracted, and J0(k r) summed directly at each distance (no scaled grids, no
     shared Bessel matrix, no table); timed on a few frequencies and scaled to all of them, and
-    their agreement.
+    their agreement;
+(c) the tables' wavenumber kernel evaluated in cache-sized chunks (``KERNEL_CHUNK_VALUES``) against
+    one pass per table block (as before): wall time and agreement.
 
 Run:  .venv/bin/python benchmarks/bench_soil_layered.py [--repeat 2] [--plain-frequencies 6]
 """
@@ -123,6 +125,36 @@ def main() -> None:
           f"{t_plain / t_fast:.0f} |")
     print("largest difference on the sampled frequencies, relative to the largest |u| at that frequency: "
           + ", ".join(f"{f:.0f} Hz {e:.1e}" for f, e in zip(sample, error)))
+    chunked_kernel(soil, keep, args.repeat)
+
+
+def chunked_kernel(soil, frequency_hz, repeat: int) -> None:
+    """(c) the tables' wavenumber kernel in cache-sized chunks against one pass per table block."""
+    print(f"\n(c) tables of {frequency_hz.size} frequencies up to 16 m (Bessel matrices made beforehand), "
+          f"the kernel in chunks of {layered_green.KERNEL_CHUNK_VALUES} values or in one pass per block; "
+          f"median of {repeat}")
+    print("| profile | chunked (s) | one pass (s) | ratio | largest relative difference |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    chunk = layered_green.KERNEL_CHUNK_VALUES
+    for thickness, c_s in ((1.5, 100.0), (0.5, 65.0)):
+        profile = one_layer_profile(soil, thickness, c_s, 15.0)
+        layered_green.LayeredGreen(profile).prepare(frequency_hz, 16.0)        # the Bessel matrices
+        times, values = {}, {}
+        for label, size in (("chunked", chunk), ("one pass", 2**40)):
+            layered_green.KERNEL_CHUNK_VALUES = size
+            spent = []
+            for _ in range(repeat):
+                layered_green.TABLES.clear()
+                green = layered_green.LayeredGreen(profile)
+                start = time.perf_counter()
+                green.prepare(frequency_hz, 16.0)
+                spent.append(time.perf_counter() - start)
+            times[label] = float(np.median(spent))
+            values[label] = green.point(np.array([0.5, 4.0, 15.0])[:, None], frequency_hz[None, :])
+        layered_green.KERNEL_CHUNK_VALUES = chunk
+        difference = np.abs(values["chunked"] - values["one pass"]).max() / np.abs(values["one pass"]).max()
+        print(f"| {thickness} m at {c_s:.0f} m/s over Haeren | {times['chunked']:.2f} | {times['one pass']:.2f} | "
+              f"{times['one pass'] / times['chunked']:.2f} | {difference:.1e} |", flush=True)
 
 
 if __name__ == "__main__":

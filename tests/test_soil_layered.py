@@ -158,6 +158,26 @@ def test_tables_are_cached_and_bounded(monkeypatch):
     assert TABLES.total <= TABLES.max_size
 
 
+def test_the_kernel_in_chunks_gives_the_tables_of_one_pass(monkeypatch):
+    # static and dynamic frequencies, several table lengths; chunks of one and of a few frequencies
+    from urva_exudyn.soil import layered_green
+
+    f = np.concatenate([[0.0], np.linspace(1.0, 500.0, 40)])
+    TABLES.clear()
+    monkeypatch.setattr(layered_green, "KERNEL_CHUNK_VALUES", 2**40)
+    one_pass = LayeredGreen(SOFT).point(R[:, None], f[None, :])
+    one_pass_self = LayeredGreen(SOFT).disk(f, 0.05)
+    for chunk in (1, 3000):
+        TABLES.clear()
+        monkeypatch.setattr(layered_green, "KERNEL_CHUNK_VALUES", chunk)
+        # the same operations on the same values (to rounding: vectorised loops differ with the length)
+        np.testing.assert_allclose(LayeredGreen(SOFT).point(R[:, None], f[None, :]), one_pass, rtol=0,
+                                   atol=1e-12 * np.abs(one_pass).max())
+        np.testing.assert_allclose(LayeredGreen(SOFT).disk(f, 0.05), one_pass_self, rtol=0,
+                                   atol=1e-12 * np.abs(one_pass_self).max())
+    TABLES.clear()
+
+
 def test_layered_soil_file(tmp_path):
     path = tmp_path / "site.toml"
     path.write_text("""

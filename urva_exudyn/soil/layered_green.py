@@ -20,6 +20,10 @@ vertical surface flexibility of ``layered.py``.  How it is evaluated:
    kappa_j for every frequency: the matrix J0(kappa_j i) is then the same for
    all frequencies (one per table length n, a power of two; cached), and a
    frequency costs the kernel at its n_k nodes and one matrix-vector product.
+   The kernel (elementwise 2 x 2 block algebra with many temporaries) runs in
+   chunks of :data:`KERNEL_CHUNK_VALUES` values, which stay in the processor's
+   cache: 1.9-2.4 times faster than one pass over a block of frequencies, to
+   rounding the same (``benchmarks/bench_soil_layered.py``, (c)).
 3. **Contour.**  The path rises from k = 0 into the first quadrant
    (Im kappa = delta (1 - exp(-kappa / (2 delta))), delta = 2.5 / n, so that
    |J0| grows at most e^2.5 over the table) and comes back to the real axis
@@ -61,7 +65,7 @@ from .layered import LayeredSoil
 from .layered_stiffness import moduli, root, vertical_flexibility
 from .params import Soil
 
-__all__ = ["CACHE_VALUES", "SLOWEST_GROUP_FRACTION", "CACHED_MATRIX_ENTRIES", "Quadrature", "DEFAULT_QUADRATURE",
+__all__ = ["CACHE_VALUES", "KERNEL_CHUNK_VALUES", "SLOWEST_GROUP_FRACTION", "CACHED_MATRIX_ENTRIES", "Quadrature", "DEFAULT_QUADRATURE",
            "TABLES", "LayeredGreen"]
 
 #: Bound on the complex values held by the table cache (128 MB).
@@ -231,6 +235,9 @@ class _Table:
     b: np.ndarray             # (terms,)
     self_correction: complex  # u - u_top at r = 0, in m/N
 
+
+#: complex values per pass of the wavenumber kernel (:meth:`LayeredGreen._kernel_chunked`)
+KERNEL_CHUNK_VALUES = 2**14
 
 #: the tables kept in this process, bounded by their number of complex values
 TABLES = Kept(CACHE_VALUES, size=lambda table: table.values.size)
@@ -419,14 +426,26 @@ class LayeredGreen:
                 chosen = idx[(frequency_hz[idx] == 0) == static]
                 for start in range(0, chosen.size, block):
                     sub = chosen[start:start + block]
-                    parts = self._kernel(frequency_hz[sub], steps[sub], nodes, weights, static)
-                    x = parts["weighted"]                                 # (n_sub, n_k)
-                    values = transform(x) / steps[sub][None, :]
+                    parts = self._kernel_chunked(frequency_hz[sub], steps[sub], nodes, weights, static)
+                    values = transform(parts["weighted"]) / steps[sub][None, :]
                     for col, k in enumerate(sub):
                         tables[k] = _Table(float(steps[k]), values[:, col].copy(), parts["g_top"][col],
                                            float(parts["scale"][col]), parts["c0"], parts["b"][:, col],
                                            complex(parts["self"][col]))
         return tables
+
+    def _kernel_chunked(self, frequency_hz, steps, nodes, weights, static: bool) -> dict:
+        """:meth:`_kernel` in chunks of :data:`KERNEL_CHUNK_VALUES` values (its many elementwise
+        temporaries then stay in the processor's cache), joined."""
+        rows = max(1, KERNEL_CHUNK_VALUES // nodes.size)
+        parts = [self._kernel(frequency_hz[i:i + rows], steps[i:i + rows], nodes, weights, static)
+                 for i in range(0, frequency_hz.size, rows)]
+        if len(parts) == 1:
+            return parts[0]
+        joined = {key: np.concatenate([p[key] for p in parts], axis=-1 if key == "b" else 0)
+                  for key in ("weighted", "g_top", "scale", "b", "self")}
+        joined["c0"] = parts[0]["c0"]
+        return joined
 
     def _kernel(self, frequency_hz, steps, nodes, weights, static: bool) -> dict:
         """Remainder R at the nodes of each frequency, times the weights; and the per-frequency constants.
