@@ -88,8 +88,12 @@ def test_diagnosis_json_report_and_figures_follow_the_contract(trial, scenario, 
         assert set(entry) >= {"effect", "parameters", "gap_before", "gap_after", "heldout_gap_after"}
     assert d["ranking"][0]["effect"] == "soil_damping"
     assert "parameters_std" in d["ranking"][0]
+    # each fitted effect's wall time, within the diagnosis's; none is not fitted
+    fitted = {e["effect"]: e for e in d["ranking"]}
+    assert 0 < fitted["soil_damping"]["wall_s"] < d["timing"]["wall_s"] and "wall_s" not in fitted["none"]
     report = (tmp_path / "d" / "report.md").read_text()
     assert "soil_damping" in report and "held-out gap from" in report
+    assert f"each effect's fit: soil_damping {fitted['soil_damping']['wall_s']:.0f} s." in report
     for name in ("gap_map_before.png", "gap_map_after.png"):
         assert (tmp_path / "d" / name).stat().st_size > 1000
     assert len(list((tmp_path / "d").glob("overlay_*.png"))) == 4

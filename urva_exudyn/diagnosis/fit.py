@@ -180,8 +180,9 @@ coverage on such data has not been measured.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -285,6 +286,8 @@ class EffectFit:
         Held-out gap of each sensor without and with it, dB.
     vetoed : bool
         True when the effect acts on the source and makes a matching sensor worse (:func:`vetoed`).
+    wall_s : float
+        Wall time of its preparation and fit in :func:`rank_effects`, s (NaN elsewhere).
     """
 
     effect: str
@@ -303,6 +306,7 @@ class EffectFit:
     heldout_by_sensor_before: Mapping[str, float] = field(default_factory=dict)
     heldout_by_sensor_after: Mapping[str, float] = field(default_factory=dict)
     vetoed: bool = False
+    wall_s: float = math.nan
 
     @property
     def heldout_reduction_db(self) -> float:
@@ -330,6 +334,8 @@ class EffectFit:
                "heldout_gap_by_sensor_before": dict(self.heldout_by_sensor_before),
                "heldout_gap_by_sensor_after": dict(self.heldout_by_sensor_after),
                "vetoed": self.vetoed, "evaluations": self.evaluations}
+        if math.isfinite(self.wall_s):
+            out["wall_s"] = self.wall_s
         if self.uncertainty is not None:
             out["parameters_std"] = dict(self.uncertainty)
         if self.note:
@@ -1114,13 +1120,14 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
                       heldout_by_sensor_after=dict(base["by_sensor"]))]
     prepared = {NONE.name: NONE}
     for e in effects:
+        started = time.perf_counter()
         e = e.prepared(ev, fit_runs)
         prepared[e.name] = e
         fit = fit_effect(ev, e, fit_runs, held_runs, max_evaluations=max_evaluations, base=base)
         if e.name == "rail_roughness" and not ev.has_vehicle_sensor:
             fit = EffectFit(**{**fit.__dict__, "note": "; ".join(n for n in (fit.note, ROUGHNESS_WITHOUT_VEHICLE_SENSOR)
                                                                   if n)})
-        fits.append(fit)
+        fits.append(replace(fit, wall_s=time.perf_counter() - started))
         if progress is not None:
             progress.update(1)
     ranked, winner, threshold = decide(fits, base["balanced"], noise)

@@ -6,7 +6,7 @@ the gap (:mod:`.gap`), fits every effect of the catalogue on some runs and
 judges it on the others, then tries a second effect on top of the first
 (:mod:`.fit`), and returns a :class:`Diagnosis`.  With ``out`` it writes
 (atomically) ``diagnosis.json`` (``where``, ``ranking`` best
-first of ``{effect, parameters, gap_before, gap_after, heldout_gap_after}``,
+first of ``{effect, parameters, gap_before, gap_after, heldout_gap_after, wall_s}``,
 ``combination`` (the effects accepted together, their parameters and the
 gap after each step), plus ``verdict``, ``after`` (the map with the accepted
 effects), ``runs`` (with each run's simulated span) and ``timing``),
@@ -20,6 +20,7 @@ report says which effects it cannot tell apart without a vehicle sensor
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -352,6 +353,12 @@ def plot_overlay(d: Diagnosis, i: int, path) -> None:
     plt.close(fig)
 
 
+def _effect_times(fits) -> str:
+    """'; each effect's fit: name s, ...' (slowest first), or '' when none was timed."""
+    timed = sorted(((f.wall_s, f.effect) for f in fits if math.isfinite(f.wall_s)), reverse=True)
+    return ("; each effect's fit: " + ", ".join(f"{name} {t:.0f} s" for t, name in timed)) if timed else ""
+
+
 def markdown_report(d: Diagnosis, figures) -> str:
     """``report.md``: the verdict, where, which (the ranking and the combination), figures, cost.
 
@@ -423,5 +430,5 @@ def markdown_report(d: Diagnosis, figures) -> str:
                                                 else "") + ".", "", "## Figures", ""]
     lines += [f"![{f}]({f})" for f in figures]
     lines += ["", f"Wall time {d.timing.get('wall_s', 0):.1f} s, {d.timing.get('passbys', 0)} pass-bys, "
-                  f"{d.timing.get('evaluations', 0)} model evaluations.", ""]
+                  f"{d.timing.get('evaluations', 0)} model evaluations" + _effect_times(r.fits) + ".", ""]
     return "\n".join(lines)
