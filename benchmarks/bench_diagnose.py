@@ -16,8 +16,15 @@ parameter values) with the soil transfer and the wheel-centre path kept
 between pass-bys (the default), then N with both recomputed, in one process;
 it prints the median time of an evaluation and the ratio.
 
+``--soil-search EFFECT`` measures instead the start search of a soil effect
+(``soil_layer``: 50 grid points on the two fitted runs, then its own
+refinement; ``soil_damping``): with the grid's points made in the worker
+processes, one task per point (``Evaluator.prefetch_points``), and all in the
+main process, each from empty caches; it prints both wall times, the ratio
+and whether the two found the same start.
+
     .venv/bin/python benchmarks/bench_diagnose.py [--effects soil_damping] [--record-s 3.4]
-        [--catalogue soil_damping wheel_flat ...] [--workers 2] [--reuse 5]
+        [--catalogue soil_damping wheel_flat ...] [--workers 2] [--reuse 5] [--soil-search soil_layer]
 """
 from __future__ import annotations
 
@@ -41,6 +48,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--reuse", type=int, default=0, metavar="N",
                         help="time N track_stiffness evaluations with and without the kept transfers")
+    parser.add_argument("--soil-search", default=None, metavar="EFFECT",
+                        help="time a soil effect's start search with its points in the workers and without")
     args = parser.parse_args()
     from urva_exudyn.diagnosis.blind import TRIAL_OVERRIDES, generate_case
     from urva_exudyn.diagnosis.evaluator import Evaluator
@@ -64,6 +73,9 @@ def main() -> None:
         measurement = read_measurement(folder / "measurement", base_conditions=scenario.conditions)
         if args.reuse:
             reuse_table(measurement, scenario, args.reuse)
+            return
+        if args.soil_search:
+            soil_search_table(measurement, scenario, args.soil_search, args.workers)
             return
         started = time.perf_counter()
         ev = Evaluator(measurement, scenario, workers=args.workers)
@@ -120,6 +132,36 @@ def reuse_table(measurement, scenario, repeats: int) -> None:
     print(f"{'shared parts':14s} {'s per evaluation':>17s} {'ratio':>6s}")
     for label, value in medians.items():
         print(f"{label:14s} {value:17.2f} {value / medians['recomputed']:6.2f}")
+
+
+def soil_search_table(measurement, scenario, name: str, workers: int) -> None:
+    """Wall time of a soil effect's start search with the grid's points in the workers, and in this process."""
+    from urva_exudyn.diagnosis.effects import effect
+    from urva_exudyn.diagnosis.evaluator import Evaluator
+    from urva_exudyn.diagnosis.fit import split_runs
+    from urva_exudyn.diagnosis.model import NONE
+    from urva_exudyn.soil import layered_green
+
+    rows = {}
+    for label in ("points in the workers", "all in this process"):
+        layered_green.TABLES.clear()
+        ev = Evaluator(measurement, scenario, workers=workers)
+        fit_runs, _ = split_runs(ev.runs)
+        ev.gaps(NONE, {}, range(len(ev.runs)))               # spans, base pass-bys, alignment: not timed
+        if label == "all in this process":
+            ev.prefetch_points = lambda *args, **kwargs: None
+        started = time.perf_counter()
+        start = effect(name).prepared(ev, fit_runs).start
+        rows[label] = (time.perf_counter() - started, start)
+        ev.close()
+    spans = [s.end_s - s.start_s for s in ev.spans]
+    base = rows["all in this process"][0]
+    print(f"{name} start search on runs {fit_runs} (spans {min(spans):.2f}-{max(spans):.2f} s), {workers} workers:")
+    print(f"{'':24s} {'wall (s)':>9s} {'ratio':>6s}")
+    for label, (wall, _) in rows.items():
+        print(f"{label:24s} {wall:9.1f} {wall / base:6.2f}")
+    same = rows["points in the workers"][1] == rows["all in this process"][1]
+    print(f"the same start: {same} ({rows['points in the workers'][1]})")
 
 
 if __name__ == "__main__":

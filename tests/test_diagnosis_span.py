@@ -54,3 +54,26 @@ def test_beyond_the_span_limit_the_rest_is_unsimulated_and_its_energy_counted(lo
         assert g.windows[0].start_s == pytest.approx(ev.aligned(NONE, {}, i)[0].time_s[0])
     assert gap_map(gaps).silent_share > 0.0
     assert scalar_gap(gaps) > 0.3
+
+
+@pytest.mark.slow
+def test_a_soil_effect_s_points_made_in_the_workers_are_the_records_made_here(long_campaign):
+    from urva_exudyn.diagnosis.effects import effect
+    base, m = long_campaign
+    damping = effect("soil_damping")
+    points = [{"quality_factor": q, "q_exponent": n} for q, n in ((8.0, 0.0), (15.0, 0.3), (30.0, -0.2))]
+    here = E.Evaluator(m, base, workers=1)
+    there = E.Evaluator(m, base, workers=2)
+    runs = range(len(m.runs))
+    try:
+        there.prefetch_points(damping, points, runs)
+        for values in points:
+            key = damping.record_key(values)
+            for i in runs:
+                assert there.models[i].has_record(key)               # made in a worker, one task per point
+                made, local = damping.apply(there.models[i], values), damping.apply(here.models[i], values)
+                for name in local.signals:
+                    np.testing.assert_allclose(made.signals[name], local.signals[name], rtol=0,
+                                               atol=1e-12 * np.abs(local.signals[name]).max())
+    finally:
+        there.close()

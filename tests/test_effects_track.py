@@ -53,6 +53,36 @@ def test_a_hanging_sleeper_carries_nothing_until_its_gap_closes(short_scenario):
     assert np.max(wide.sleeper_force_n[j - 1]) > 1.1 * np.max(base.sleeper_force_n[j - 1])
 
 
+def test_a_pass_by_whose_hanging_sleepers_fail_a_fixed_step_converges_with_a_halved_one(monkeypatch):
+    # a blind-trial campaign's trial point (three sleepers after the step's, ballast at 0.75 and hanging by
+    # 0.78 mm, 5.56 m/s): where a gap closes, the ballast's stiffness and damping switch on at once, and
+    # the fixed step of 0.1 ms failed at 0.5695 s; with hanging sleepers Exudyn may halve a step
+    from urva_exudyn import passby
+    from urva_exudyn.diagnosis.blind import TRIAL_OVERRIDES
+    from urva_exudyn.errors import SolverError
+    from urva_exudyn.scenario import load_scenario
+
+    def scenario(time_step_s):
+        sc = load_scenario(None, {**TRIAL_OVERRIDES, "simulation.settle_distance_m": 2.727133159861897,
+                                  "simulation.duration_s": 1.356103515995534, "simulation.time_step_s": time_step_s,
+                                  "conditions.speed_m_s": 5.56, "conditions.tyre_stiffness_n_per_m": 13e6})
+        x, spacing = sc.conditions.step_position_m, sc.track.nominal_spacing_m
+        return _hanging(sc, [x + spacing, x + 2 * spacing, x + 3 * spacing], 0.000779, 0.746658)
+
+    settings = passby.dynamic_settings
+    with monkeypatch.context() as fixed:
+        fixed.setattr(passby, "dynamic_settings", lambda *a, **k: settings(*a, **{**k, "adaptive_step": False}))
+        with pytest.raises(SolverError, match="did not converge"):
+            passby.simulate(scenario(1e-4))
+    pb = passby.simulate(scenario(1e-4))
+    fine = passby.simulate(scenario(2.5e-5))
+    np.testing.assert_allclose(pb.time_s, 1e-4 * np.arange(pb.time_s.size), rtol=0, atol=1e-9)   # its grid
+    assert pb.time_s[-1] >= 1.356
+    reference = np.array([np.interp(pb.time_s, fine.time_s, f) for f in fine.sleeper_force_n])
+    # as close to the fine step as a pass-by whose fixed step converges (3.5e-3 of the peak, measured)
+    assert np.abs(pb.sleeper_force_n - reference).max() < 1e-2 * np.abs(reference).max()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["softened"])     # the hanging mode: benchmarks/bench_effects_scale.py
 def test_voided_sleeper_finds_a_void_of_two_sleepers_set_by_hand(tmp_path, mode):

@@ -58,11 +58,13 @@ __all__ = [  # the solve, and (re-exported) its plan and record
 def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: float = 0.8,
                      newton_absolute_tolerance: float = 1.0, record_every_step: bool = True,
                      solution_file: str | None = None, solution_period_s: float | None = None,
-                     verbose: int = 0, start_time_s: float = 0.0, append_solution: bool = False):
+                     verbose: int = 0, start_time_s: float = 0.0, append_solution: bool = False,
+                     adaptive_step: bool = False):
     """Exudyn ``SimulationSettings`` that converge for the stiff wheel/rail/track problem.
 
     * generalized-alpha with spectral radius 0.8 (0.6-1.0 changes the peaks by
-      < 0.01 %), fixed step, no adaptive step reduction;
+      < 0.01 %), fixed step, no adaptive step reduction unless ``adaptive_step``
+      (a track with hanging sleepers: :func:`simulate`);
     * modified Newton (Exudyn's default; full Newton is ~4x slower) with an
       absolute residual tolerance of 1 N and a relative one of 1e-6: the default
       criterion fails at round-off with 1e9 N/m stiffnesses and sends the solver
@@ -92,6 +94,10 @@ def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: 
         Start of the solve, in s.
     append_solution : bool
         Append to the solution file (no header).
+    adaptive_step : bool
+        Let Exudyn halve a step whose Newton iteration fails, and grow it back
+        to ``time_step_s`` after it (the samples off the grid are interpolated
+        onto it: :func:`~urva_exudyn.passby_record.uniform_samples`).
 
     Returns
     -------
@@ -106,7 +112,7 @@ def dynamic_settings(end_time_s: float, time_step_s: float, *, spectral_radius: 
     integration.endTime = start_time_s + steps * time_step_s   # whole steps of exactly time_step_s
     integration.numberOfSteps = steps
     integration.generalizedAlpha.spectralRadius = float(spectral_radius)
-    integration.adaptiveStep = False
+    integration.adaptiveStep = bool(adaptive_step)
     integration.verboseMode = int(verbose)
     integration.newton.relativeTolerance = 1e-6
     integration.newton.absoluteTolerance = float(newton_absolute_tolerance)
@@ -400,6 +406,9 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
         [str(solution_file)] if n_solves == 1 else [f"{solution_file}.part{k}" for k in range(n_solves)]
     retired = {"checked": 0, "kept": 0, "path_cpu_s": 0.0}
     h = settings.time_step_s
+    # a hanging sleeper's ballast switches on at once where its gap closes (stiffness and damping): a fixed
+    # step can fail to converge there, a halved one does not (dynamic_settings)
+    hanging = any(support.ballast_gap_m > 0 for support in full_track.supports)
     try:
         k = 0
         for c, chunk_pieces in enumerate(pieces_of):
@@ -411,7 +420,8 @@ def simulate(scenario, *, settings: PassBySettings | None = None, solution_file:
                 recording.segment(t0, t1)
                 run_settings = dynamic_settings(t1, h, start_time_s=t0, spectral_radius=settings.spectral_radius,
                                                 newton_absolute_tolerance=settings.newton_absolute_tolerance_n,
-                                                solution_file=parts[k], solution_period_s=settings.solution_period_s)
+                                                solution_file=parts[k], solution_period_s=settings.solution_period_s,
+                                                adaptive_step=hanging)
                 with _solver_banner_off():
                     pm.mbs.SolveDynamic(run_settings, updateInitialValues=True)
                 recording.read(pm, (t0, t1, h))

@@ -134,6 +134,7 @@ def searched_start(ev, effect, fit_runs, points, evaluations: int) -> dict:
 
     from .gap import residual_vector, scalar_gap
 
+    ev.prefetch_points(effect, points, fit_runs)          # the points in parallel, where there are workers
     scored = sorted(((scalar_gap(ev.gaps(effect, p, fit_runs)), k, p) for k, p in enumerate(points)),
                     key=lambda x: x[:2])
     best = [scored[0][0], dict(scored[0][2])]

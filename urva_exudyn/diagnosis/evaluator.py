@@ -44,7 +44,7 @@ import numpy as np
 
 from .align import DEFAULT_BAND_HZ, align_run
 from .gap import DEFAULT_BANDS_HZ, RunGap, run_gap
-from .model import NONE, Effect, RunModel, SimRecord, base_passby_job, record_job
+from .model import NONE, Effect, RunModel, SimRecord, base_passby_job, record_job, records_job
 
 __all__ = ["Evaluator", "MAX_SPAN_S", "SPAN_MARGIN_S", "SPAN_ITERATIONS", "LIMITED_SETTLE_S", "COVER_SAMPLES", "Span",
            "padded_record"]
@@ -296,6 +296,35 @@ class Evaluator:
         for i, rec in zip(todo, records):
             self.models[i].store_record(key, rec)
             self.models[i].passby_count += 1
+
+    def prefetch_points(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int]) -> None:
+        """Make the missing records of an effect that reuses the base pass-by (a soil effect) at several
+        parameter points at once: one task per point with all of ``runs`` (so that they share the soil's
+        tables in one process), in the worker processes or the Dask cluster.
+
+        Parameters
+        ----------
+        effect : Effect
+            The effect (nothing is done if it needs a pass-by of its own: :meth:`prefetch`).
+        points : sequence of mapping
+            Parameter values (SI units), one set per point.
+        runs : sequence of int
+            Indices of the runs.
+        """
+        if effect.needs_passby or (self.workers < 2 and self._client is None):
+            return
+        todo = {}
+        for values in points:
+            key = effect.record_key(values)
+            missing = tuple(i for i in dict.fromkeys(runs) if not self.models[i].has_record(key))
+            if missing and key not in todo:
+                todo[key] = (dict(values), missing)
+        if len(todo) < 2 and self._client is None:
+            return
+        tasks = [(tuple(self.models[i] for i in missing), effect, values) for values, missing in todo.values()]
+        for (key, (_, missing)), records in zip(todo.items(), self._map(records_job, tasks)):
+            for i, record in zip(missing, records):
+                self.models[i].store_record(key, record)
 
     def close(self) -> None:
         """Stop the worker processes (and leave the Dask cluster)."""

@@ -750,14 +750,16 @@ def residual_clusters(gaps: Sequence) -> np.ndarray:
 
 def _jacobian(ev: Evaluator, effect: Effect, values: Mapping[str, float], fit_runs: Sequence[int], free):
     """(J in unit coordinates, r, cluster labels, m_eff, bands per row) at ``values`` on the fitted runs."""
+    steps, shifted = [], []
+    for p in free:
+        u = p.to_unit(values[p.name])
+        steps.append(DIFF_STEP if u + DIFF_STEP <= 1.0 else -DIFF_STEP)
+        shifted.append({**values, p.name: p.from_unit(u + steps[-1])})
+    ev.prefetch_points(effect, [values, *shifted], fit_runs)      # a soil effect's points in parallel
     gaps = ev.gaps(effect, values, fit_runs)
     r0 = residual_vector(gaps)
     jac = np.empty((r0.size, len(free)))
-    for k, p in enumerate(free):
-        u = p.to_unit(values[p.name])
-        h = DIFF_STEP if u + DIFF_STEP <= 1.0 else -DIFF_STEP
-        v = dict(values)
-        v[p.name] = p.from_unit(u + h)
+    for k, (h, v) in enumerate(zip(steps, shifted)):
         jac[:, k] = (residual_vector(ev.gaps(effect, v, fit_runs)) - r0) / h
     w = np.concatenate([g.weight.ravel() for g in gaps])
     m_eff = float(w.sum() ** 2 / max(np.sum(w * w), 1e-300))

@@ -21,7 +21,7 @@ itself.  An effect is a small, stateless object with
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +32,7 @@ from ..job import ground_motion
 from ..passby import simulate
 
 __all__ = ["DIFF_STEP", "Parameter", "SimRecord", "RunModel", "StackedModel", "phase_times", "record_key", "Effect",
-           "OnTop", "record_job", "base_passby_job", "NONE"]
+           "OnTop", "record_job", "records_job", "base_passby_job", "NONE"]
 
 
 #: finite-difference step of the effect fits, in the unit coordinates of the parameters ([0, 1] over the bounds)
@@ -704,6 +704,27 @@ def record_job(model: RunModel, effect: "Effect", values: Mapping[str, float]) -
         The run's simulated channels with the effect.
     """
     return effect.apply(model, values)
+
+
+def records_job(models: Sequence[RunModel], effect: "Effect", values: Mapping[str, float]) -> list[SimRecord]:
+    """The records of several runs with one effect at one point (a task for a worker process: the
+    runs share what the effect computes once per process, such as the layered soil's tables).
+
+    Parameters
+    ----------
+    models : sequence of RunModel
+        The runs' models.
+    effect : Effect
+        The effect.
+    values : mapping of str to float
+        Its parameter values (SI units).
+
+    Returns
+    -------
+    list of SimRecord
+        Each run's simulated channels with the effect, in the order of ``models``.
+    """
+    return [effect.apply(model, values) for model in models]
 
 
 def base_passby_job(model: RunModel):
