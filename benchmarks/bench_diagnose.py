@@ -154,6 +154,7 @@ def soil_search_table(measurement, scenario, name: str, workers: int) -> None:
         start = effect(name).prepared(ev, fit_runs).start
         rows[label] = (time.perf_counter() - started, start)
         ev.close()
+        print(f"{label}: {rows[label][0]:.1f} s", flush=True)
     spans = [s.end_s - s.start_s for s in ev.spans]
     base = rows["all in this process"][0]
     print(f"{name} start search on runs {fit_runs} (spans {min(spans):.2f}-{max(spans):.2f} s), {workers} workers:")

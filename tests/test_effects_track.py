@@ -79,7 +79,8 @@ def test_a_pass_by_whose_hanging_sleepers_fail_a_fixed_step_converges_with_a_hal
     np.testing.assert_allclose(pb.time_s, 1e-4 * np.arange(pb.time_s.size), rtol=0, atol=1e-9)   # its grid
     assert pb.time_s[-1] >= 1.356
     reference = np.array([np.interp(pb.time_s, fine.time_s, f) for f in fine.sleeper_force_n])
-    # as close to the fine step as a pass-by whose fixed step converges (3.5e-3 of the peak, measured)
+    # as close to the fine step as a pass-by whose fixed step converges (measured: 3.2e-3 of the peak, and
+    # 3.3e-3 with a gap of 0.5 mm, which converges at the fixed step)
     assert np.abs(pb.sleeper_force_n - reference).max() < 1e-2 * np.abs(reference).max()
 
 
