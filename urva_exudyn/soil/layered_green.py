@@ -65,8 +65,8 @@ from .layered import LayeredSoil
 from .layered_stiffness import moduli, root, vertical_flexibility
 from .params import Soil
 
-__all__ = ["CACHE_VALUES", "KERNEL_CHUNK_VALUES", "SLOWEST_GROUP_FRACTION", "CACHED_MATRIX_ENTRIES", "Quadrature", "DEFAULT_QUADRATURE",
-           "TABLES", "LayeredGreen"]
+__all__ = ["CACHE_VALUES", "KERNEL_CHUNK_VALUES", "SLOWEST_GROUP_FRACTION", "CACHED_MATRIX_ENTRIES", "Quadrature",
+           "DEFAULT_QUADRATURE", "TABLES", "LayeredGreen"]
 
 #: Bound on the complex values held by the table cache (128 MB).
 CACHE_VALUES = 2**23
