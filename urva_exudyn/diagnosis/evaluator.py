@@ -44,7 +44,7 @@ import numpy as np
 
 from .align import DEFAULT_BAND_HZ, align_run
 from .gap import DEFAULT_BANDS_HZ, RunGap, run_gap
-from .model import NONE, Effect, RunModel, SimRecord, base_passby_job, record_job, records_job
+from .model import NONE, Effect, RunModel, SimRecord, base_passby_job, records_job
 
 __all__ = ["Evaluator", "MAX_SPAN_S", "SPAN_MARGIN_S", "SPAN_ITERATIONS", "LIMITED_SETTLE_S", "COVER_SAMPLES", "Span",
            "padded_record"]
@@ -292,7 +292,7 @@ class Evaluator:
         if ensure is not None:
             for i in todo:
                 ensure(self.models[i])
-        records = self._map(record_job, [(self.models[i], effect, dict(values)) for i in todo])
+        records = [r[0] for r in self._map(records_job, [((self.models[i],), effect, dict(values)) for i in todo])]
         for i, rec in zip(todo, records):
             self.models[i].store_record(key, rec)
             self.models[i].passby_count += 1

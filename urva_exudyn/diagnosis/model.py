@@ -32,7 +32,7 @@ from ..job import ground_motion
 from ..passby import simulate
 
 __all__ = ["DIFF_STEP", "Parameter", "SimRecord", "RunModel", "StackedModel", "phase_times", "record_key", "Effect",
-           "OnTop", "record_job", "records_job", "base_passby_job", "NONE"]
+           "OnTop", "records_job", "base_passby_job", "NONE"]
 
 
 #: finite-difference step of the effect fits, in the unit coordinates of the parameters ([0, 1] over the bounds)
@@ -684,26 +684,6 @@ class Effect:
             For an effect that needs no pass-by (the base class).
         """
         raise NotImplementedError
-
-
-def record_job(model: RunModel, effect: "Effect", values: Mapping[str, float]) -> SimRecord:
-    """The record of one run with a pass-by effect (a task for a worker process).
-
-    Parameters
-    ----------
-    model : RunModel
-        The run's model.
-    effect : Effect
-        The effect.
-    values : mapping of str to float
-        Its parameter values (SI units).
-
-    Returns
-    -------
-    SimRecord
-        The run's simulated channels with the effect.
-    """
-    return effect.apply(model, values)
 
 
 def records_job(models: Sequence[RunModel], effect: "Effect", values: Mapping[str, float]) -> list[SimRecord]:
