@@ -104,3 +104,33 @@ def test_soil_damping_recovers_a_law_set_by_hand(tmp_path, law, truth):
     for name, value in truth.items():
         assert abs(fit.parameters[name] - value) <= 3 * std[name], (fit.parameters, std)
     assert fit.heldout_gap_after < 0.3 * fit.heldout_gap_before
+
+
+def test_a_fitted_parameter_at_a_search_limit_is_noted_but_not_at_a_value_the_effect_means():
+    from urva_exudyn.diagnosis.effects import effect
+    from urva_exudyn.diagnosis.fit import range_end_note
+    layer = effect("soil_layer")
+    inside = {"thickness_m": 1.5, "layer_c_s_m_s": 110.0, "layer_quality_factor": 12.5}
+    assert range_end_note(layer, inside) == ""
+    note = range_end_note(layer, {**inside, "thickness_m": 5.97, "layer_c_s_m_s": 160.0})
+    assert "thickness_m = 5.97 (upper bound)" in note and "layer_c_s_m_s = 160 (upper bound)" in note
+    assert "layer_quality_factor" not in note
+    # natural ends: no softening (ratio 1), a full void (0.02), no gap (0), a frequency-independent attenuation (n = 1)
+    void = {"sleeper_offset": 6, "count": 4, "stiffness_ratio": 1.0, "ballast_gap_m": 0.0}
+    assert range_end_note(effect("voided_sleeper"), void) == ""
+    assert "ballast_gap_m = 0.003 (upper bound)" in range_end_note(effect("voided_sleeper"), {**void, "ballast_gap_m": 3e-3})
+    assert range_end_note(effect("soil_damping"), {"quality_factor": 20.0, "q_exponent": 1.0}) == ""
+
+
+@pytest.mark.slow
+def test_a_soil_damping_beyond_the_effect_s_range_is_fitted_at_its_end_and_says_so(tmp_path):
+    """Q = 2 (the effect searches Q0 in 4-60): the fit ends at Q0 = 4, and its note says so."""
+    from effects_campaign import fit_on, model_scenario, write_campaign
+    from urva_exudyn.diagnosis.effects import effect
+    scenario = model_scenario()
+    soil = dataclasses.replace(scenario.soil, loss_factor=0.5)
+    folder = write_campaign(tmp_path / "m", scenario, lambda s: (dataclasses.replace(s, soil=soil), {}))
+    fit, _, _, _ = fit_on(folder, scenario, effect("soil_damping"))
+    assert fit.parameters["quality_factor"] == pytest.approx(4.0, rel=0.05)
+    assert "quality_factor" in fit.note and "(lower bound)" in fit.note, fit.note
+    assert fit.heldout_gap_after < fit.heldout_gap_before

@@ -326,7 +326,7 @@ class SoilDamping(SearchedSoilEffect):
     stage: str = "soil"
     needs_passby: bool = False
     parameters: tuple = (Parameter("quality_factor", 4.0, 60.0, 12.5, "-", log=True),
-                         Parameter("q_exponent", -0.5, 1.0, 0.0, "-"))
+                         Parameter("q_exponent", -0.5, 1.0, 0.0, "-", natural_ends=("upper",)))
     description: str = ("another material damping of the soil: Q(f) = Q0 (f / f0)^n (n = 0 constant Q, "
                         "n = 1 a frequency-independent attenuation)")
     confused_with: str = ("cannot be told apart from soil_layer with the base soil's shear speed and another Q "

@@ -112,8 +112,9 @@ class VoidedSleeper(Effect):
     parameters: tuple = (Parameter("sleeper_offset", VOID_OFFSET_RANGE[0], VOID_OFFSET_RANGE[1], 0, "sleepers",
                                    integer=True),
                          Parameter("count", 1, VOID_MAX_SLEEPERS, 1, "sleepers", integer=True),
-                         Parameter("stiffness_ratio", 0.02, 1.0, 0.1, "-", log=True),
-                         Parameter("ballast_gap_m", 0.0, 3e-3, 0.0, "m"))
+                         Parameter("stiffness_ratio", 0.02, 1.0, 0.1, "-", log=True,
+                                   natural_ends=("lower", "upper")),
+                         Parameter("ballast_gap_m", 0.0, 3e-3, 0.0, "m", natural_ends=("lower",)))
     description: str = "a void under 1-4 adjacent sleepers: weak ballast support or a hanging sleeper"
     confused_with: str = ("cannot be told apart from a global ballast softening (track_stiffness) with "
                           "ground sensors a few metres away opposite one point (a void of two sleepers under "

@@ -42,7 +42,8 @@ Fit of one effect (:func:`fit_effect`):
 4. the runs aligned anew at the result (the held-out ones too: the base
    model's alignment is searched on every run as well), and the gap there on
    the fitted and on the held-out runs; an alignment 1 ms or more from the
-   base model's is noted in the result (``REALIGNED_NOTE_MS``).
+   base model's is noted in the result (``REALIGNED_NOTE_MS``), and so is a continuous parameter
+   at a bound that limits its search (:func:`range_end_note`).
 
 Before its fit, each effect is :meth:`~urva_exudyn.diagnosis.effects.Effect.prepared`
 on the fitted runs (``rail_roughness`` estimates the measured realisation
@@ -201,7 +202,7 @@ __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_
            "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
            "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity",
            "vetoed", "decide", "rank_effects", "forward_selection", "backfit", "BACKFIT_SHARE", "INTEGER_ROUNDS",
-           "INTEGER_MIN_GAIN_DB", "REALIGNED_NOTE_MS"]
+           "INTEGER_MIN_GAIN_DB", "REALIGNED_NOTE_MS", "RANGE_END_TOLERANCE", "range_end_note"]
 
 MIN_REDUCTION_DB = 0.5
 MIN_RELATIVE_REDUCTION = 0.2
@@ -232,6 +233,9 @@ INTEGER_ROUNDS = 3
 #: smallest threshold (MIN_REDUCTION_DB), so that a move which changes nothing measurable is not taken (a
 #: further wheel group beyond the record's end gained 0.0004 dB on a campaign with one)
 INTEGER_MIN_GAIN_DB = 0.1 * MIN_REDUCTION_DB
+#: a fitted continuous parameter this close to a bound of its search (unit coordinates) is noted as at the end
+#: of its range (:func:`range_end_note`)
+RANGE_END_TOLERANCE = 0.01
 
 
 def split_runs(runs: Sequence) -> tuple[tuple[int, ...], tuple[int, ...]]:
@@ -440,6 +444,7 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
         if not _did_not_converge(error):
             raise
     notes = [f"{unconverged} trial point(s) left out: their pass-by did not converge"] if unconverged else []
+    notes.append(range_end_note(effect, best_values))
     far = {name: ms for name, ms in moved_ms.items() if abs(ms) >= REALIGNED_NOTE_MS}
     if far:
         notes.append("aligned anew with it: " + ", ".join(f"{name} {ms:+.1f} ms" for name, ms in far.items()))
@@ -454,12 +459,42 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
                     gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=held,
                     evaluations=ev.evaluations - evaluations_before, heldout_balanced_before=base["balanced"],
                     heldout_balanced_after=balanced, heldout_by_sensor_before=dict(base["by_sensor"]),
-                    heldout_by_sensor_after=by_sensor, note="; ".join(notes))
+                    heldout_by_sensor_after=by_sensor, note="; ".join(filter(None, notes)))
     worse = vetoed(fit)
     if worse:
         veto = f"vetoed: it acts on the source but makes {worse} worse, which matches without it"
         fit = EffectFit(**{**fit.__dict__, "vetoed": True, "note": "; ".join(filter(None, (veto, fit.note)))})
     return fit
+
+
+def range_end_note(effect: Effect, values: Mapping[str, float]) -> str:
+    """The note for fitted parameters at the end of their search range ('' when none is).
+
+    A continuous parameter within :data:`RANGE_END_TOLERANCE` of a bound that limits the search
+    (:meth:`~urva_exudyn.diagnosis.model.Parameter.range_end`) says that the best value may lie beyond
+    what the effect allows: the effect may stand in for a gap it does not model (measured: in the
+    whole-catalogue blind trial's campaigns without an effect, ``soil_layer`` was the best effect twice,
+    with a layer of about 6 m at 160 m/s, both at the ends of their ranges, taking up the base model's
+    model-form error).  Not a rule of the decision: an effect at a range end can be the right answer.
+
+    Parameters
+    ----------
+    effect : Effect
+        The effect.
+    values : mapping of str to float
+        Its fitted values (SI units).
+
+    Returns
+    -------
+    str
+        ``"at the end of its range: thickness_m = 6 (upper), ...: ..."`` or ''.
+    """
+    ends = [(p, p.range_end(values[p.name], RANGE_END_TOLERANCE)) for p in effect.parameters if p.name in values]
+    ends = [f"{p.name} = {values[p.name]:.4g} ({end} bound)" for p, end in ends if end]
+    if not ends:
+        return ""
+    return ("at the end of its range: " + ", ".join(ends) + "; the best value may lie beyond it, and the effect "
+            "may stand in for a gap it does not model (a model-form error of the base model)")
 
 
 def _anchor(ev: Evaluator, effect: Effect, values: Mapping[str, float], runs: Sequence[int]) -> tuple[dict, bool]:

@@ -57,6 +57,10 @@ class Parameter:
         Fitted on a log scale.
     integer : bool
         Searched on the effect's grid only (e.g. a sleeper index).
+    natural_ends : tuple of str
+        The bounds (``lower``, ``upper``) that are a value the effect means, such as an "off" value (a
+        hanging sleeper's gap of 0, a support ratio of 1), not a limit of the search: a fit that ends there
+        is not noted as at the end of its range (:meth:`range_end`).
     """
 
     name: str
@@ -66,6 +70,29 @@ class Parameter:
     unit: str
     log: bool = False
     integer: bool = False
+    natural_ends: tuple[str, ...] = ()
+
+    def range_end(self, value: float, tolerance: float = 0.01) -> str:
+        """``lower`` or ``upper`` when ``value`` lies within ``tolerance`` (unit coordinates) of a bound
+        that is a limit of the search, else ''.
+
+        Parameters
+        ----------
+        value : float
+            A value in the parameter's unit.
+        tolerance : float
+            Distance from the bound, in unit coordinates ([0, 1] over the bounds).
+
+        Returns
+        -------
+        str
+            The bound it sits at ('' for an integer parameter, or at a natural end).
+        """
+        if self.integer:
+            return ""
+        u = self.to_unit(value)
+        end = "lower" if u <= tolerance else "upper" if u >= 1.0 - tolerance else ""
+        return "" if end in self.natural_ends else end
 
     def to_unit(self, value: float) -> float:
         """Map ``value`` to [0, 1] (log scale for log parameters).

@@ -30,7 +30,7 @@ import numpy as np
 from .align import DEFAULT_BAND_HZ
 from .effects import CATALOGUE, EFFECTS
 from .model import NONE, OnTop
-from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, rank_effects, stage_ambiguity
+from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, range_end_note, rank_effects, stage_ambiguity
 from .gap import DEFAULT_BANDS_HZ, GapMap, gap_map, plot_gap_map
 
 __all__ = ["Diagnosis", "diagnose", "verdict_text", "write_diagnosis", "plot_overlay", "markdown_report",
@@ -257,6 +257,8 @@ def verdict_text(d: Diagnosis) -> str:
         text += (f" It is best explained by {best.effect} ({EFFECTS[best.effect].description}), with {params or 'no parameter'},"
                  f" which shrinks the held-out gap from {best.heldout_gap_before:.2f} dB to "
                  f"{best.heldout_gap_after:.2f} dB (fitted runs: {best.gap_before:.2f} -> {best.gap_after:.2f} dB).")
+        end = range_end_note(EFFECTS[best.effect], best.parameters)
+        text += f" Its fit is {end}." if end else ""
         combo = r.combination.effects
         if len(combo) > 1:
             second = combo[1]
