@@ -149,6 +149,20 @@ def test_an_effect_wins_only_when_no_effect_at_another_stage_explains_the_gap_wi
     assert decide(same_stage, 4.0, noise_db=0.3)[1] == "soil_layer"
 
 
+def test_a_rival_at_the_end_of_its_search_range_does_not_tie_the_best_effect():
+    """A fit whose best value lies at a bound of its search stands in for something it cannot be: it
+    rivals no effect at another stage; the next rival that is inside its range still does."""
+    import dataclasses
+    from urva_exudyn.diagnosis.fit import stage_ambiguity
+    none = _fit("none", 4.0, "none")
+    void = _fit("voided_sleeper", 1.85, "track")
+    layer = dataclasses.replace(_fit("soil_layer", 2.56), at_range_end=True)
+    assert decide([none, void, layer, _fit("soil_damping", 2.69)], 4.0, noise_db=0.3)[1] == "voided_sleeper"
+    assert stage_ambiguity([none, void, layer, _fit("soil_damping", 2.5)], 0.8)[1].effect == "soil_damping"
+    assert stage_ambiguity([none, void, dataclasses.replace(layer, at_range_end=False)], 0.8) is not None
+    assert decide([none, layer, _fit("track_stiffness", 2.9, "track")], 4.0, noise_db=0.3)[1] == "none"
+
+
 
 def _given_ranking(monkeypatch, stages, single, on_top):
     """rank_effects over effects whose fits are given (no model): ``single`` and ``on_top`` (fitted on

@@ -65,7 +65,8 @@ without it (held-out gap at most ``MATCH_DB``) worse by more than
 ``max(VETO_MIN_DB, VETO_RELATIVE x its gap)``; and only if it names a stage of
 the path (:func:`stage_ambiguity`): the best effect acting at another stage
 (source, track, soil) must leave a balanced held-out gap larger by the
-threshold as well.  Otherwise the answer is ``none``, except that two effects
+threshold as well (a rival whose fit lies at the end of its search range does
+not count).  Otherwise the answer is ``none``, except that two effects
 at different stages within the threshold of each other are accepted
 together when the pair passes the forward selection's rule below.  The stage
 rule was added after a model-form-error campaign (exact Lamb soil, pad,
@@ -292,6 +293,9 @@ class EffectFit:
         True when the effect acts on the source and makes a matching sensor worse (:func:`vetoed`).
     wall_s : float
         Wall time of its preparation and fit in :func:`rank_effects`, s (NaN elsewhere).
+    at_range_end : bool
+        True when a fitted continuous parameter lies at a bound that limits its search
+        (:func:`range_end_note`): such a fit does not rival the best effect in :func:`stage_ambiguity`.
     """
 
     effect: str
@@ -311,6 +315,7 @@ class EffectFit:
     heldout_by_sensor_after: Mapping[str, float] = field(default_factory=dict)
     vetoed: bool = False
     wall_s: float = math.nan
+    at_range_end: bool = False
 
     @property
     def heldout_reduction_db(self) -> float:
@@ -337,7 +342,7 @@ class EffectFit:
                "heldout_balanced_gap_after": self.decision_after,
                "heldout_gap_by_sensor_before": dict(self.heldout_by_sensor_before),
                "heldout_gap_by_sensor_after": dict(self.heldout_by_sensor_after),
-               "vetoed": self.vetoed, "evaluations": self.evaluations}
+               "vetoed": self.vetoed, "at_range_end": self.at_range_end, "evaluations": self.evaluations}
         if math.isfinite(self.wall_s):
             out["wall_s"] = self.wall_s
         if self.uncertainty is not None:
@@ -444,7 +449,8 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
         if not _did_not_converge(error):
             raise
     notes = [f"{unconverged} trial point(s) left out: their pass-by did not converge"] if unconverged else []
-    notes.append(range_end_note(effect, best_values))
+    at_end = range_end_note(effect, best_values)
+    notes.append(at_end)
     far = {name: ms for name, ms in moved_ms.items() if abs(ms) >= REALIGNED_NOTE_MS}
     if far:
         notes.append("aligned anew with it: " + ", ".join(f"{name} {ms:+.1f} ms" for name, ms in far.items()))
@@ -459,7 +465,7 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
                     gap_after=best_gap, heldout_gap_before=base["heldout"], heldout_gap_after=held,
                     evaluations=ev.evaluations - evaluations_before, heldout_balanced_before=base["balanced"],
                     heldout_balanced_after=balanced, heldout_by_sensor_before=dict(base["by_sensor"]),
-                    heldout_by_sensor_after=by_sensor, note="; ".join(filter(None, notes)))
+                    heldout_by_sensor_after=by_sensor, note="; ".join(filter(None, notes)), at_range_end=bool(at_end))
     worse = vetoed(fit)
     if worse:
         veto = f"vetoed: it acts on the source but makes {worse} worse, which matches without it"
@@ -475,7 +481,9 @@ def range_end_note(effect: Effect, values: Mapping[str, float]) -> str:
     what the effect allows: the effect may stand in for a gap it does not model (measured: in the
     whole-catalogue blind trial's campaigns without an effect, ``soil_layer`` was the best effect twice,
     with a layer of about 6 m at 160 m/s, both at the ends of their ranges, taking up the base model's
-    model-form error).  Not a rule of the decision: an effect at a range end can be the right answer.
+    model-form error).  Such a fit does not rival the best effect in the stage rule
+    (:func:`stage_ambiguity`); it can still be named itself (a track twice as stiff as identified is
+    found at the end of ``track_stiffness``'s range, and the right answer is that effect).
 
     Parameters
     ----------
@@ -976,6 +984,13 @@ def stage_ambiguity(fits: Sequence[EffectFit], threshold: float) -> tuple[Effect
     then accepts the two only together, as a pair that passes the forward selection's rule).  A
     model-form error of the base model (stiffnesses a few per cent off, another soil law) is shrunk
     partly by effects at every stage alike; a real effect is explained far better at its own stage.
+    A rival whose fit lies at the end of its search range (``at_range_end``, :func:`range_end_note`)
+    is no rival: its best value lies beyond what it can be, so it stands in for something else.  Added
+    after a whole-catalogue blind-trial campaign (a one-sleeper void, seed 53) whose void was found
+    exactly (offset +1, one sleeper, stiffness ratio 0.10 against 0.117; sensor-balanced held-out gap
+    3.90 -> 1.85 dB) but tied with a ``soil_layer`` at 160 m/s, the end of its range (2.56 dB, within
+    the threshold of 0.78), and was named ``none``; re-decided on the kept fits of 23 campaigns, the
+    rule changed that campaign alone (the next rival, ``soil_damping``, is 0.84 dB behind).
 
     Parameters
     ----------
@@ -993,7 +1008,7 @@ def stage_ambiguity(fits: Sequence[EffectFit], threshold: float) -> tuple[Effect
     if not ranked or ranked[0].decision_before - ranked[0].decision_after < threshold:
         return None
     best = ranked[0]
-    rival = next((f for f in ranked[1:] if f.stage != best.stage), None)
+    rival = next((f for f in ranked[1:] if f.stage != best.stage and not f.at_range_end), None)
     if rival is None or rival.decision_after - best.decision_after >= threshold:
         return None
     return best, rival
