@@ -7,9 +7,18 @@ record ending soon after, which keeps a pass-by to about a second of CPU.
 """
 from __future__ import annotations
 
-import pytest
+import os
 
-from urva_exudyn.scenario import load_scenario
+# One BLAS thread per test process, set before numpy is first imported: the suite runs in two
+# processes on two cores (-n 2), and OpenBLAS's threads of one process spin while the other holds
+# the cores (measured with four busy processes on two cores: a roughness likelihood took 93 s with
+# OpenBLAS's default threads and 1.1 s with one).
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import pytest  # noqa: E402
+
+from urva_exudyn.scenario import load_scenario  # noqa: E402
 
 #: the leading wheel meets the step after 0.3 m; the record stops 90 ms after the start
 SHORT_RECORD = {"simulation.settle_distance_m": 0.3, "simulation.duration_s": 0.09}

@@ -306,8 +306,9 @@ class RailRoughness(Effect):
     estimate : RoughnessEstimate or None
         The realisation estimated from the fitted runs (:func:`estimate_roughness`), set by :meth:`prepared`.
     likelihood : dict or None
-        Its maximum-likelihood ``psd_level_m3`` (m^3), ``slope`` (-) and ``noise_scale`` (-), with the
-        standard deviations ``psd_level_m3_std`` and ``slope_std``, set by :meth:`prepared`.
+        Its maximum-likelihood ``psd_level_m3`` (m^3), ``slope`` (-) and ``noise_scale`` (-, one per noise
+        band: :class:`~urva_exudyn.diagnosis.roughness.RoughnessEstimate`), with the standard deviations
+        ``psd_level_m3_std`` and ``slope_std``, set by :meth:`prepared`.
     """
 
     name: str = "rail_roughness"
@@ -378,7 +379,9 @@ class RailRoughness(Effect):
                                                                like["noise_scale"]),
                         "estimated_from_channels": len(self.estimate.channels),
                         "estimated_stretch_m": self.estimate.length_m,
-                        "noise_scale_likelihood": like["noise_scale"]})
+                        "noise_scale_likelihood": like["noise_scale_common"]})
+            out.update({f"noise_scale_{lo:.0f}_{hi:.0f}_hz": scale
+                        for (lo, hi), scale in zip(self.estimate.band_edges_hz, like["noise_scale"])})
         return out
 
 

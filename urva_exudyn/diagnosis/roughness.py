@@ -37,17 +37,30 @@ within the effect's wavelengths (0.02-2 m), faded in after the wheels' start
 the columns of ``G`` are the channel's time response to each basis function
 (the transfer applied by FFT to the basis function seen by the moving wheel,
 on a grid of 8 s so that lightly damped modes ring out, then band-limited as
-the data).  Noise: white, per channel the robust estimate
-``1.4826 median|diff d| / sqrt 2`` times a common scale ``s``.  Prior: the
+the data).  Noise: per channel the robust estimate
+``1.4826 median|diff d| / sqrt 2`` of the sensor noise, times a scale ``s_b``
+of each octave band ``b`` of the comparison band (with its tapers): the rows
+of ``G`` and ``d`` are taken to the frequency domain (an orthonormal real
+FFT), and each band's rows carry their own noise level.  What the base model
+leaves in the residual besides roughness (model-form error) is far from
+white: in a blind-trial campaign with pad, ballast and soil speeds a few %
+off, the whitened residual's energy per sample was 34 000 below 10 Hz, 2 800
+at 40-80 Hz and 7 at 320-640 Hz; one common scale (the former model, 5.3
+there) put the low-frequency part down to long-wavelength roughness, and
+the estimate came out 2.7 times too high and too steep (S0 1.07e-7 +-
+0.24e-7 m^3 against 3.9e-8, slope 3.04 +- 0.08 against 2.76: 2.8 and 3.5
+standard deviations off); with a scale per band, 4.8e-8 +- 1.1e-8 and
+2.756 +- 0.076 (0.8 and 0.1 off; benchmarks/README).  Prior: the
 coefficients independent, variance ``S(n_k) / L`` with the PSD
 ``S = S0 n^-slope`` (the random-phase model of
 :class:`~urva_exudyn.rail_profile.Roughness`).  The posterior mean is
 
-    c = (G^T G / s^2 + P^-1)^-1 G^T d / s^2,
+    c = (sum_b G_b^T G_b / s_b^2 + P^-1)^-1 sum_b G_b^T d_b / s_b^2,
 
-and ``S0``, ``slope`` and ``s`` are estimated by maximising the marginal
-likelihood of the data (type-II maximum likelihood, with standard deviations
-from its Hessian): the effect's fitted values.  Only the fitted
+and ``S0``, ``slope`` and the ``s_b`` are estimated by maximising the marginal
+likelihood of the data (type-II maximum likelihood; first with one common
+scale, from four starts, then with a scale per band from there), with standard
+deviations from its Hessian: the effect's fitted values.  Only the fitted
 runs' data enter; the held-out runs contribute no more than the extent of
 rail they cover.
 
@@ -66,6 +79,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
+from scipy.linalg import solve_triangular
+from scipy.linalg.lapack import dpotri
 from scipy.optimize import minimize
 
 from ..rail_profile import FadedProfile, SampledProfile, roughness_psd
@@ -73,7 +88,7 @@ from .align import noise_std
 from .model import NONE
 
 __all__ = ["WAVELENGTH_M", "MAX_STRETCH_M", "MARGIN_M", "RING_OUT_S", "TRACK_FREQUENCIES", "BAY_POSITIONS",
-           "NOISE_SCALE_BOUNDS", "PROFILE_SPACING_M", "CHUNK", "roughness_transfer", "RoughnessEstimate",
+           "NOISE_SCALE_BOUNDS", "NOISE_BAND_OCTAVES", "MIN_BAND_SAMPLES", "PROFILE_SPACING_M", "CHUNK", "roughness_transfer", "RoughnessEstimate",
            "estimate_roughness"]
 
 #: wavelengths the roughness spans (m), as the effect's realisation
@@ -87,8 +102,12 @@ RING_OUT_S = 8.0
 #: track receptance: frequencies (log-spaced) and positions per sleeper bay it is averaged over
 TRACK_FREQUENCIES = 240
 BAY_POSITIONS = 5
-#: bounds of the noise scale s in the marginal likelihood
-NOISE_SCALE_BOUNDS = (0.05, 20.0)
+#: bounds of the noise scales s_b in the marginal likelihood
+NOISE_SCALE_BOUNDS = (0.05, 1000.0)
+#: width of the bands that carry their own noise scale, octaves
+NOISE_BAND_OCTAVES = 1.0
+#: the least number of data of a noise band: narrower bands are merged with the next (:func:`merged_bands`)
+MIN_BAND_SAMPLES = 100
 #: profile sample spacing (m)
 PROFILE_SPACING_M = 1e-3
 #: basis columns convolved at once (memory)
@@ -160,9 +179,9 @@ def roughness_transfer(scenario, passby, frequency_hz, body: str, quantity: str 
 class RoughnessEstimate:
     """The roughness's posterior given the fitted runs (module docstring).
 
-    ``gram`` = G^T G, ``rhs`` = G^T d, ``energy`` = d^T d over all
-    fitted channels (whitened by each channel's noise level), ``samples`` the
-    number of data; ``fade`` the fade-in of the effect's profile.
+    For each noise band ``b``: ``gram[b]`` = G_b^T G_b, ``rhs[b]`` = G_b^T d_b, ``energy[b]`` =
+    d_b^T d_b over all fitted channels (whitened by each channel's noise level, in the frequency
+    domain), ``samples[b]`` the number of data; ``fade`` the fade-in of the effect's profile.
 
     Attributes
     ----------
@@ -171,15 +190,15 @@ class RoughnessEstimate:
     wavenumbers : numpy.ndarray
         Wavenumbers n_k of the Fourier series, cycles/m.
     gram, rhs : numpy.ndarray
-        G^T G and G^T d (whitened).
-    energy : float
-        d^T d (whitened).
-    samples : int
-        Number of data.
+        G_b^T G_b and G_b^T d_b (whitened), shapes (bands, 2K, 2K) and (bands, 2K).
+    energy, samples : numpy.ndarray
+        d_b^T d_b (whitened) and the number of data, per band.
     fade : (float, float)
         The profile's fade-in, m along the track.
     channels : tuple of str
         The channels used ("run/channel").
+    band_edges_hz : numpy.ndarray
+        (lower, upper) edge of each noise band, Hz, shape (bands, 2).
     """
 
     x_origin_m: float
@@ -187,15 +206,21 @@ class RoughnessEstimate:
     wavenumbers: np.ndarray = field(repr=False)
     gram: np.ndarray = field(repr=False)
     rhs: np.ndarray = field(repr=False)
-    energy: float
-    samples: int
+    energy: np.ndarray = field(repr=False)
+    samples: np.ndarray = field(repr=False)
     fade: tuple[float, float]
     channels: tuple[str, ...]
+    band_edges_hz: np.ndarray = field(repr=False)
 
     @property
     def tag(self) -> str:
         """A short digest of the data (cache key)."""
         return hashlib.sha1(np.ascontiguousarray(self.rhs).tobytes()).hexdigest()[:12]
+
+    @property
+    def bands(self) -> int:
+        """Number of noise bands."""
+        return int(self.energy.size)
 
     def prior_variance(self, psd_level_m3: float, slope: float) -> np.ndarray:
         """Prior variance S(n_k) / L of each coefficient (cosines, then sines), m^2.
@@ -214,7 +239,12 @@ class RoughnessEstimate:
         """
         return np.tile(roughness_psd(self.wavenumbers, psd_level_m3, slope) / self.length_m, 2)
 
-    def coefficients(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> np.ndarray:
+    def _weights(self, noise_scale) -> np.ndarray:
+        """1 / s_b^2 of every band (one scale for all, or one per band)."""
+        s = np.broadcast_to(np.asarray(noise_scale, dtype=float), (self.bands,))
+        return 1.0 / s ** 2
+
+    def coefficients(self, psd_level_m3: float, slope: float, noise_scale=1.0) -> np.ndarray:
         """Posterior mean of the Fourier coefficients (cosines, then sines), m.
 
         Parameters
@@ -223,17 +253,17 @@ class RoughnessEstimate:
             S0, m^3.
         slope : float
             The PSD's slope.
-        noise_scale : float
-            Common scale s of the channels' noise levels.
+        noise_scale : float or sequence of float
+            Scale s_b of the channels' noise levels: one for every band, or one per band.
 
         Returns
         -------
         numpy.ndarray
             The coefficients, m.
         """
-        s2 = noise_scale ** 2
-        a = self.gram / s2 + np.diag(1.0 / self.prior_variance(psd_level_m3, slope))
-        return np.linalg.solve(a, self.rhs / s2)
+        w = self._weights(noise_scale)
+        a = np.tensordot(w, self.gram, 1) + np.diag(1.0 / self.prior_variance(psd_level_m3, slope))
+        return np.linalg.solve(a, np.tensordot(w, self.rhs, 1))
 
     def heights(self, x_m, coefficients: np.ndarray) -> np.ndarray:
         """The Fourier series at ``x_m``.
@@ -254,7 +284,7 @@ class RoughnessEstimate:
         k = self.wavenumbers.size
         return np.cos(phase) @ coefficients[:k] + np.sin(phase) @ coefficients[k:]
 
-    def profile(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> FadedProfile:
+    def profile(self, psd_level_m3: float, slope: float, noise_scale=1.0) -> FadedProfile:
         """The estimated roughness as a rail profile (faded in like the effect's).
 
         Parameters
@@ -271,8 +301,8 @@ class RoughnessEstimate:
         r = self.heights(x, self.coefficients(psd_level_m3, slope, noise_scale))
         return FadedProfile(SampledProfile(x, r, source="estimated roughness"), *self.fade)
 
-    def neg_log_likelihood(self, log_psd: float, slope: float, log_scale: float) -> float:
-        """-log p(d | S0, slope, s) up to a constant (Woodbury forms, module docstring).
+    def neg_log_likelihood(self, log_psd: float, slope: float, log_scale) -> float:
+        """-log p(d | S0, slope, s_b) up to a constant (Woodbury forms, module docstring).
 
         Parameters
         ----------
@@ -280,28 +310,47 @@ class RoughnessEstimate:
             log S0 (S0 in m^3).
         slope : float
             The PSD's slope.
-        log_scale : float
-            log s.
+        log_scale : float or sequence of float
+            log s_b: one for every band, or one per band.
 
         Returns
         -------
         float
             The negative log-likelihood (inf where the posterior precision is not positive definite).
         """
-        s2 = math.exp(2 * log_scale)
-        p = self.prior_variance(math.exp(log_psd), slope)
-        a = self.gram / s2 + np.diag(1.0 / p)
+        log_scale = np.broadcast_to(np.asarray(log_scale, dtype=float), (self.bands,))
+        return self._objective(np.concatenate([[log_psd, slope], log_scale]))[0]
+
+    def _objective(self, u: np.ndarray) -> tuple[float, np.ndarray]:
+        """The negative log-likelihood at ``u`` = (log S0, slope, log s_1 ... log s_B) and its gradient.
+
+        With ``A = sum_b w_b G_b^T G_b + P^-1`` (``w_b = s_b^-2``), ``mu = A^-1 sum_b w_b G_b^T d_b`` and
+        ``Sigma = A^-1``: ``d/dw_b = (|d_b - G_b mu|^2 + tr(Sigma G_b^T G_b) - N_b / w_b) / 2`` and
+        ``d/dp_k = (1 / p_k - (mu_k^2 + Sigma_kk) / p_k^2) / 2``, ``p_k`` the prior variances.
+        """
+        w = np.exp(-2.0 * u[2:])
+        p = self.prior_variance(math.exp(u[0]), u[1])
+        a = np.tensordot(w, self.gram, 1) + np.diag(1.0 / p)
         try:
             chol = np.linalg.cholesky(a)
         except np.linalg.LinAlgError:
-            return math.inf
-        y = np.linalg.solve(chol, self.rhs / s2)
-        quadratic = self.energy / s2 - float(y @ y)
-        log_det = float(np.sum(np.log(p))) + 2.0 * float(np.sum(np.log(np.diag(chol)))) + self.samples * math.log(s2)
-        return 0.5 * (quadratic + log_det)
+            return math.inf, np.zeros(u.size)
+        r = np.tensordot(w, self.rhs, 1)
+        y = solve_triangular(chol, r, lower=True)
+        mu = solve_triangular(chol, y, lower=True, trans="T")
+        quadratic = float(w @ self.energy) - float(y @ y)
+        log_det = float(np.sum(np.log(p))) + 2.0 * float(np.sum(np.log(np.diag(chol)))) - float(self.samples @ np.log(w))
+        sigma, info = dpotri(chol, lower=True)           # A^-1 from its Cholesky factor (lower triangle)
+        sigma = np.tril(sigma) + np.tril(sigma, -1).T
+        misfit = self.energy - 2.0 * (self.rhs @ mu) + np.einsum("bij,i,j->b", self.gram, mu, mu)
+        d_w = 0.5 * (misfit + np.einsum("bij,ij->b", self.gram, sigma) - self.samples / w)
+        d_p = 0.5 * (1.0 / p - (mu ** 2 + np.diag(sigma)) / p ** 2)
+        log_n = np.tile(np.log(self.wavenumbers), 2)
+        grad = np.concatenate([[float(d_p @ p), float(d_p @ (-log_n * p))], d_w * (-2.0 * w)])
+        return 0.5 * (quadratic + log_det), grad
 
     def hyperparameters(self, bounds: dict) -> dict:
-        """Maximum-likelihood S0, slope and noise scale with standard deviations (module docstring).
+        """Maximum-likelihood S0, slope and noise scales with standard deviations (module docstring).
 
         Parameters
         ----------
@@ -311,23 +360,31 @@ class RoughnessEstimate:
         Returns
         -------
         dict
-            ``psd_level_m3``, ``slope``, ``noise_scale`` and the standard deviations
-            ``psd_level_m3_std``, ``slope_std`` (inf at a bound).
+            ``psd_level_m3``, ``slope``, ``noise_scale`` (a tuple: one per band), ``noise_scale_common``
+            (the one-scale fit's, the start) and the standard deviations ``psd_level_m3_std``,
+            ``slope_std`` (inf at a bound).
         """
         lo_p, hi_p = (math.log(b) for b in bounds["psd_level_m3"])
-        box = [(lo_p, hi_p), tuple(bounds["slope"]), tuple(math.log(b) for b in NOISE_SCALE_BOUNDS)]
-        def fun(u):
-            return self.neg_log_likelihood(*u)
+        scale_box = tuple(math.log(b) for b in NOISE_SCALE_BOUNDS)
+        box = [(lo_p, hi_p), tuple(bounds["slope"]), scale_box]
+        bands = self.bands
+
+        def common(u):
+            f, g = self._objective(np.concatenate([u[:2], np.full(bands, u[2])]))
+            return f, np.concatenate([g[:2], [g[2:].sum()]])
 
         starts = [(math.log(s0), sl, 0.0) for s0 in (1e-8, 1e-7) for sl in (2.5, 3.5)]
-        best = min((minimize(fun, np.clip(u0, [b[0] for b in box], [b[1] for b in box]), method="L-BFGS-B",
-                             bounds=box) for u0 in starts), key=lambda r: r.fun)
-        u = best.x
-        std = _hessian_std(fun, u, box)
-        return {"psd_level_m3": float(math.exp(u[0])), "slope": float(u[1]), "noise_scale": float(math.exp(u[2])),
+        first = min((minimize(common, np.clip(u0, [b[0] for b in box], [b[1] for b in box]), jac=True,
+                              method="L-BFGS-B", bounds=box) for u0 in starts), key=lambda r: r.fun).x
+        box_b = box[:2] + [scale_box] * bands
+        u = minimize(self._objective, np.concatenate([first[:2], np.full(bands, first[2])]), jac=True,
+                     method="L-BFGS-B", bounds=box_b).x
+        std = _hessian_std(lambda v: self._objective(v)[1], u, box_b)
+        return {"psd_level_m3": float(math.exp(u[0])), "slope": float(u[1]),
+                "noise_scale": tuple(float(v) for v in np.exp(u[2:])), "noise_scale_common": float(math.exp(first[2])),
                 "psd_level_m3_std": float(math.exp(u[0]) * std[0]), "slope_std": float(std[1])}
 
-    def rms_m(self, psd_level_m3: float, slope: float, noise_scale: float = 1.0) -> float:
+    def rms_m(self, psd_level_m3: float, slope: float, noise_scale=1.0) -> float:
         """RMS height of the posterior mean, m.
 
         Parameters
@@ -344,18 +401,15 @@ class RoughnessEstimate:
         return float(math.sqrt(0.5 * float(c @ c)))
 
 
-def _hessian_std(fun, u, box, h: float = 1e-2) -> np.ndarray:
-    """Standard deviations from the finite-difference Hessian of a negative log-likelihood
-    (inf where a parameter sits at its bound or the Hessian is not positive definite)."""
+def _hessian_std(gradient, u, box, h: float = 1e-3) -> np.ndarray:
+    """Standard deviations from the Hessian of a negative log-likelihood, by central differences of its
+    ``gradient`` (inf where a parameter sits at its bound or the Hessian is not positive definite)."""
     n = len(u)
     hess = np.empty((n, n))
-    f0 = fun(u)
     for i in range(n):
-        for j in range(i, n):
-            e_i, e_j = np.eye(n)[i] * h, np.eye(n)[j] * h
-            value = (fun(u + e_i + e_j) - fun(u + e_i - e_j) - fun(u - e_i + e_j) + fun(u - e_i - e_j)) / (4 * h * h) \
-                if i != j else (fun(u + e_i) - 2 * f0 + fun(u - e_i)) / (h * h)
-            hess[i, j] = hess[j, i] = value
+        e_i = np.eye(n)[i] * h
+        hess[:, i] = (gradient(u + e_i) - gradient(u - e_i)) / (2 * h)
+    hess = 0.5 * (hess + hess.T)
     try:
         cov = np.linalg.inv(hess)
         std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
@@ -398,11 +452,10 @@ def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> Roughnes
     start = max(m.lead_path_m[0] for m in ev.models)        # every run starts on a smooth rail
     fade = (start + fade_m[0], start + fade_m[1])
     weight = FadedProfile(SampledProfile(np.array([lo, hi]), np.ones(2)), *fade).weight
-    gram = np.zeros((2 * n.size, 2 * n.size))
-    rhs = np.zeros(2 * n.size)
-    energy, samples, channels = 0.0, 0, []
+    systems, channels, band = [], [], None
     for i, model in zip(fit_runs, models):
         aligned, _ = ev.aligned(NONE, {}, i)
+        band = aligned.band_hz
         for sensor in model.body_sensors:
             name = sensor.name
             if name not in aligned.meas or aligned.quantities.get(name) is None:
@@ -410,15 +463,97 @@ def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> Roughnes
             g, d = _channel_system(model, aligned, sensor.body, aligned.quantities[name], name, n, lo, weight,
                                    (lo, hi))
             sigma = noise_std(aligned.meas[name])
-            g, d = g / sigma, d / sigma
-            gram += g.T @ g
-            rhs += g.T @ d
-            energy += float(d @ d)
-            samples += d.size
+            systems.append((g / sigma, d / sigma, aligned.rate_hz))
             channels.append(f"{model.run.name}/{name}")
     if not channels:
         return None
-    return RoughnessEstimate(lo, length, n, gram, rhs, energy, samples, fade, tuple(channels))
+    edges = noise_band_edges(band)
+    gram = np.zeros((edges.size - 1, 2 * n.size, 2 * n.size))
+    rhs = np.zeros((edges.size - 1, 2 * n.size))
+    energy, samples = np.zeros(edges.size - 1), np.zeros(edges.size - 1)
+    for g, d, rate in systems:
+        for b, (g_b, d_b) in enumerate(_banded_rows(g, d, rate, edges)):
+            gram[b] += g_b.T @ g_b
+            rhs[b] += g_b.T @ d_b
+            energy[b] += float(d_b @ d_b)
+            samples[b] += d_b.size
+    groups = merged_bands(samples)
+    return RoughnessEstimate(lo, length, n, np.stack([gram[g].sum(axis=0) for g in groups]),
+                             np.stack([rhs[g].sum(axis=0) for g in groups]),
+                             np.array([energy[g].sum() for g in groups]), np.array([samples[g].sum() for g in groups]),
+                             fade, tuple(channels), np.array([(edges[g[0]], edges[g[-1] + 1]) for g in groups]))
+
+
+def merged_bands(samples: np.ndarray, minimum: int | None = None) -> list[list[int]]:
+    """Adjacent noise bands grouped, from the lowest, until each group holds at least ``minimum`` data
+    (default :data:`MIN_BAND_SAMPLES`); a short remainder joins the last group.  With fewer data a band's
+    own noise scale can trade against the roughness it holds (a free scale per octave on records of 0.1 s
+    put S0 4.6 times too high).
+
+    Parameters
+    ----------
+    samples : numpy.ndarray
+        Number of data in each band.
+    minimum : int, optional
+        The least number of data in a group.
+
+    Returns
+    -------
+    list of list of int
+        The bands of each group, ascending.
+    """
+    minimum = MIN_BAND_SAMPLES if minimum is None else minimum
+    groups, current = [], []
+    for b, count in enumerate(samples):
+        current.append(b)
+        if sum(samples[k] for k in current) >= minimum:
+            groups.append(current)
+            current = []
+    if current:
+        if groups:
+            groups[-1].extend(current)
+        else:
+            groups.append(current)
+    return groups
+
+
+def noise_band_edges(band_hz) -> np.ndarray:
+    """Edges of the noise bands (Hz): :data:`NOISE_BAND_OCTAVES` wide, from the comparison band's lower
+    edge to its upper one, each widened by the band's taper (where the data still hold content).
+
+    Parameters
+    ----------
+    band_hz : (float, float)
+        The comparison band, Hz.
+
+    Returns
+    -------
+    numpy.ndarray
+        The edges, Hz, ascending (the last band may be narrower).
+    """
+    from .align import DEFAULT_TAPER_OCTAVES
+    lo, hi = band_hz[0] * 2.0 ** -DEFAULT_TAPER_OCTAVES, band_hz[1] * 2.0 ** DEFAULT_TAPER_OCTAVES
+    count = max(1, math.ceil(math.log2(hi / lo) / NOISE_BAND_OCTAVES - 1e-9))
+    edges = lo * 2.0 ** (NOISE_BAND_OCTAVES * np.arange(count + 1))
+    edges[-1] = hi
+    return edges
+
+
+def _banded_rows(g: np.ndarray, d: np.ndarray, rate_hz: float, edges: np.ndarray):
+    """The rows of (G, d) in the frequency domain, band by band: an orthonormal real FFT along the
+    samples (real and imaginary parts as rows, interior bins times sqrt 2, so that energies and Gram
+    matrices are those of the samples' over the whole spectrum), split at ``edges``."""
+    m = d.size
+    big_g, big_d = rfft(g, axis=0, norm="ortho"), rfft(d, norm="ortho")
+    f = np.arange(big_d.size) * rate_hz / m
+    scale = np.full(f.size, math.sqrt(2.0))
+    scale[0] = 1.0
+    if m % 2 == 0:
+        scale[-1] = 1.0
+    for b in range(edges.size - 1):
+        sel = (f >= edges[b]) & (f < edges[b + 1]) if b < edges.size - 2 else (f >= edges[b]) & (f <= edges[b + 1])
+        yield (np.concatenate([big_g[sel].real, big_g[sel].imag]) * np.tile(scale[sel], 2)[:, None],
+               np.concatenate([big_d[sel].real, big_d[sel].imag]) * np.tile(scale[sel], 2))
 
 
 def _channel_system(model, aligned, body, quantity, name, n, x_origin, weight, stretch):
