@@ -49,8 +49,8 @@ at 40-80 Hz and 7 at 320-640 Hz; one common scale (the former model, 5.3
 there) put the low-frequency part down to long-wavelength roughness, and
 the estimate came out 2.7 times too high and too steep (S0 1.07e-7 +-
 0.24e-7 m^3 against 3.9e-8, slope 3.04 +- 0.08 against 2.76: 2.8 and 3.5
-standard deviations off); with a scale per band, 4.8e-8 +- 1.1e-8 and
-2.756 +- 0.076 (0.8 and 0.1 off; benchmarks/README).  Prior: the
+standard deviations off); with a scale per band, 4.66e-8 +- 1.1e-8 and
+2.753 +- 0.080 (0.7 and 0.1 off; benchmarks/README).  Prior: the
 coefficients independent, variance ``S(n_k) / L`` with the PSD
 ``S = S0 n^-slope`` (the random-phase model of
 :class:`~urva_exudyn.rail_profile.Roughness`).  The posterior mean is
@@ -341,6 +341,8 @@ class RoughnessEstimate:
         quadratic = float(w @ self.energy) - float(y @ y)
         log_det = float(np.sum(np.log(p))) + 2.0 * float(np.sum(np.log(np.diag(chol)))) - float(self.samples @ np.log(w))
         sigma, info = dpotri(chol, lower=True)           # A^-1 from its Cholesky factor (lower triangle)
+        if info != 0:
+            return math.inf, np.zeros(u.size)
         sigma = np.tril(sigma) + np.tril(sigma, -1).T
         misfit = self.energy - 2.0 * (self.rhs @ mu) + np.einsum("bij,i,j->b", self.gram, mu, mu)
         d_w = 0.5 * (misfit + np.einsum("bij,ij->b", self.gram, sigma) - self.samples / w)
