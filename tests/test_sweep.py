@@ -575,3 +575,25 @@ def test_a_worker_that_dies_fails_its_own_case_only(tmp_path):
     assert [row["status"] for row in result.rows][0::2] == ["ok", "ok"]
     assert result.rows[1]["status"].startswith("error: WorkerDied") and "signal 9" in result.rows[1]["status"]
     assert [row["sum"] for row in result.rows[0::2]] == [3, 7]
+
+
+def test_workers_run_one_blas_thread_unless_the_caller_says_otherwise(monkeypatch):
+    """The pool's workers inherit OPENBLAS_NUM_THREADS=1 (and its kin) where the caller's environment
+    has none, the caller's own value where it has one, and the caller's environment is left as it was."""
+    import os
+
+    from urva_exudyn.processes import WORKER_THREADS, ProcessPool
+
+    def seen() -> dict:
+        out = {}
+        with ProcessPool(1) as pool:
+            pool.run(os.getenv, [(name,) for name in WORKER_THREADS],
+                     lambda i, outcome: out.__setitem__(list(WORKER_THREADS)[i], outcome.value))
+        return out
+
+    for name in WORKER_THREADS:
+        monkeypatch.delenv(name, raising=False)
+    assert seen() == WORKER_THREADS
+    assert not any(name in os.environ for name in WORKER_THREADS)
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")
+    assert seen()["OPENBLAS_NUM_THREADS"] == "3"

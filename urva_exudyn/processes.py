@@ -13,6 +13,11 @@ and strict about failure:
   sweep leaves nothing computing; workers ignore Ctrl-C, which the caller
   handles: on any exit other than completion (Ctrl-C, SIGTERM, an error in
   ``on_done``) the running workers are terminated and joined;
+* each worker runs its linear algebra on one thread (:data:`WORKER_THREADS`:
+  ``OPENBLAS_NUM_THREADS`` and its kin set to 1 for the workers unless the
+  caller's environment sets them): ``workers`` processes then fill as many
+  cores, where the default of one BLAS thread per core in every process puts
+  several threads on each core (``benchmarks/bench_worker_threads.py``);
 * ``tasks_per_worker=1`` starts a fresh interpreter for every task (a sweep:
   whatever a case allocates goes back to the system when it ends, so memory
   per worker is that of one case); ``None`` keeps workers for the whole call
@@ -33,7 +38,11 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from multiprocessing.connection import wait
 
-__all__ = ["Outcome", "error_text", "ProcessPool", "TaskFailed", "run_tasks"]
+__all__ = ["Outcome", "error_text", "ProcessPool", "TaskFailed", "run_tasks", "WORKER_THREADS"]
+
+#: environment of the worker processes where the caller's does not set these: one thread each for the
+#: linear algebra (OpenBLAS, OpenMP, MKL)
+WORKER_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 @dataclass(frozen=True)
@@ -227,7 +236,7 @@ class _Worker:
     def start(cls, context) -> "_Worker":
         mine, theirs = context.Pipe(duplex=True)
         process = context.Process(target=_serve, args=(theirs, os.getpid()), daemon=True, name="urva-worker")
-        with _sigint_blocked():
+        with _sigint_blocked(), _worker_environment():
             process.start()
         theirs.close()
         return cls(process, mine)
@@ -278,6 +287,19 @@ def _die_with_parent(parent_pid: int) -> None:
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
     if os.getppid() != parent_pid:
         os._exit(1)
+
+
+@contextlib.contextmanager
+def _worker_environment():
+    """:data:`WORKER_THREADS` in this process's environment while a worker is spawned (it inherits the
+    environment; numpy there reads it on import), where the caller has not set them."""
+    added = {name: value for name, value in WORKER_THREADS.items() if name not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
 
 
 @contextlib.contextmanager
