@@ -84,7 +84,7 @@ from scipy.linalg.lapack import dpotri
 from scipy.optimize import minimize
 
 from ..rail_profile import FadedProfile, SampledProfile, roughness_psd
-from .align import noise_std
+from .align import DEFAULT_TAPER_OCTAVES, noise_std
 from .model import NONE
 
 __all__ = ["WAVELENGTH_M", "MAX_STRETCH_M", "MARGIN_M", "RING_OUT_S", "TRACK_FREQUENCIES", "BAY_POSITIONS",
@@ -454,10 +454,12 @@ def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> Roughnes
     start = max(m.lead_path_m[0] for m in ev.models)        # every run starts on a smooth rail
     fade = (start + fade_m[0], start + fade_m[1])
     weight = FadedProfile(SampledProfile(np.array([lo, hi]), np.ones(2)), *fade).weight
-    systems, channels, band = [], [], None
+    edges = noise_band_edges(ev.band_hz)
+    gram = np.zeros((edges.size - 1, 2 * n.size, 2 * n.size))
+    rhs = np.zeros((edges.size - 1, 2 * n.size))
+    energy, samples, channels = np.zeros(edges.size - 1), np.zeros(edges.size - 1), []
     for i, model in zip(fit_runs, models):
         aligned, _ = ev.aligned(NONE, {}, i)
-        band = aligned.band_hz
         for sensor in model.body_sensors:
             name = sensor.name
             if name not in aligned.meas or aligned.quantities.get(name) is None:
@@ -465,20 +467,14 @@ def estimate_roughness(ev, fit_runs, *, fade_m: tuple[float, float]) -> Roughnes
             g, d = _channel_system(model, aligned, sensor.body, aligned.quantities[name], name, n, lo, weight,
                                    (lo, hi))
             sigma = noise_std(aligned.meas[name])
-            systems.append((g / sigma, d / sigma, aligned.rate_hz))
+            for b, (g_b, d_b) in enumerate(_banded_rows(g / sigma, d / sigma, aligned.rate_hz, edges)):
+                gram[b] += g_b.T @ g_b
+                rhs[b] += g_b.T @ d_b
+                energy[b] += float(d_b @ d_b)
+                samples[b] += d_b.size
             channels.append(f"{model.run.name}/{name}")
     if not channels:
         return None
-    edges = noise_band_edges(band)
-    gram = np.zeros((edges.size - 1, 2 * n.size, 2 * n.size))
-    rhs = np.zeros((edges.size - 1, 2 * n.size))
-    energy, samples = np.zeros(edges.size - 1), np.zeros(edges.size - 1)
-    for g, d, rate in systems:
-        for b, (g_b, d_b) in enumerate(_banded_rows(g, d, rate, edges)):
-            gram[b] += g_b.T @ g_b
-            rhs[b] += g_b.T @ d_b
-            energy[b] += float(d_b @ d_b)
-            samples[b] += d_b.size
     groups = merged_bands(samples)
     return RoughnessEstimate(lo, length, n, np.stack([gram[g].sum(axis=0) for g in groups]),
                              np.stack([rhs[g].sum(axis=0) for g in groups]),
@@ -505,12 +501,13 @@ def merged_bands(samples: np.ndarray, minimum: int | None = None) -> list[list[i
         The bands of each group, ascending.
     """
     minimum = MIN_BAND_SAMPLES if minimum is None else minimum
-    groups, current = [], []
+    groups, current, held = [], [], 0
     for b, count in enumerate(samples):
         current.append(b)
-        if sum(samples[k] for k in current) >= minimum:
+        held += count
+        if held >= minimum:
             groups.append(current)
-            current = []
+            current, held = [], 0
     if current:
         if groups:
             groups[-1].extend(current)
@@ -533,7 +530,6 @@ def noise_band_edges(band_hz) -> np.ndarray:
     numpy.ndarray
         The edges, Hz, ascending (the last band may be narrower).
     """
-    from .align import DEFAULT_TAPER_OCTAVES
     lo, hi = band_hz[0] * 2.0 ** -DEFAULT_TAPER_OCTAVES, band_hz[1] * 2.0 ** DEFAULT_TAPER_OCTAVES
     count = max(1, math.ceil(math.log2(hi / lo) / NOISE_BAND_OCTAVES - 1e-9))
     edges = lo * 2.0 ** (NOISE_BAND_OCTAVES * np.arange(count + 1))
