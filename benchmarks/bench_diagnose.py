@@ -21,10 +21,15 @@ it prints the median time of an evaluation and the ratio.
 refinement; ``soil_damping``): with the grid's points made in the worker
 processes, one task per point (``Evaluator.prefetch_points``), and all in the
 main process, each from empty caches; it prints both wall times, the ratio
-and whether the two found the same start.
+and whether the two found the same start.  With ``--compare grids`` it
+compares instead the search's soil transfer on its impulse response's grid
+(what the diagnosis does) with the same search on the record's grid, both
+with the points in the workers, and gives the gap of each start found,
+computed on the record's grid (the model the fit uses).
 
     .venv/bin/python benchmarks/bench_diagnose.py [--effects soil_damping] [--record-s 3.4]
         [--catalogue soil_damping wheel_flat ...] [--workers 2] [--reuse 5] [--soil-search soil_layer]
+        [--compare workers|grids]
 """
 from __future__ import annotations
 
@@ -50,6 +55,9 @@ def main() -> None:
                         help="time N track_stiffness evaluations with and without the kept transfers")
     parser.add_argument("--soil-search", default=None, metavar="EFFECT",
                         help="time a soil effect's start search with its points in the workers and without")
+    parser.add_argument("--compare", choices=("workers", "grids"), default="workers",
+                        help="what --soil-search compares: points in the workers or not; the soil "
+                             "transfer on the response's grid or the record's")
     args = parser.parse_args()
     from urva_exudyn.diagnosis.blind import TRIAL_OVERRIDES, generate_case
     from urva_exudyn.diagnosis.evaluator import Evaluator
@@ -75,7 +83,10 @@ def main() -> None:
             reuse_table(measurement, scenario, args.reuse)
             return
         if args.soil_search:
-            soil_search_table(measurement, scenario, args.soil_search, args.workers)
+            if args.compare == "grids":
+                soil_grid_table(measurement, scenario, args.soil_search, args.workers)
+            else:
+                soil_search_table(measurement, scenario, args.soil_search, args.workers)
             return
         started = time.perf_counter()
         ev = Evaluator(measurement, scenario, workers=args.workers)
@@ -163,6 +174,44 @@ def soil_search_table(measurement, scenario, name: str, workers: int) -> None:
         print(f"{label:24s} {wall:9.1f} {wall / base:6.2f}")
     same = rows["points in the workers"][1] == rows["all in this process"][1]
     print(f"the same start: {same} ({rows['points in the workers'][1]})")
+
+
+def soil_grid_table(measurement, scenario, name: str, workers: int) -> None:
+    """Wall time of a soil effect's start search with the transfer on the response's grid and on the record's."""
+    from urva_exudyn.diagnosis.effects import effect
+    from urva_exudyn.diagnosis.effects_soil import searched_start
+    from urva_exudyn.diagnosis.evaluator import Evaluator
+    from urva_exudyn.diagnosis.fit import split_runs
+    from urva_exudyn.diagnosis.gap import scalar_gap
+    from urva_exudyn.diagnosis.model import NONE
+    from urva_exudyn.soil import layered_green
+    from urva_exudyn.soil.propagate import TRANSFERS
+
+    fitted = effect(name)
+    rows = {}
+    for label in ("record grid", "response grid"):
+        layered_green.TABLES.clear()
+        TRANSFERS.clear()
+        ev = Evaluator(measurement, scenario, workers=workers)
+        fit_runs, _ = split_runs(ev.runs)
+        ev.gaps(NONE, {}, range(len(ev.runs)))               # spans, base pass-bys, alignment: not timed
+        started = time.perf_counter()
+        if label == "record grid":
+            points = fitted.coarse_grid(ev.models[fit_runs[0]])
+            start = searched_start(ev, fitted, fit_runs, points, fitted.refine_evaluations)
+        else:
+            start = fitted.prepared(ev, fit_runs).start
+        wall = time.perf_counter() - started
+        gap = scalar_gap(ev.gaps(fitted, start, fit_runs))      # on the record's grid
+        rows[label] = (wall, start, gap)
+        ev.close()
+        print(f"{label}: {wall:.1f} s, start {start}, gap {gap:.2f} dB", flush=True)
+    spans = [s.end_s - s.start_s for s in ev.spans]
+    base = rows["record grid"][0]
+    print(f"{name} start search on runs {fit_runs} (spans {min(spans):.2f}-{max(spans):.2f} s), {workers} workers:")
+    print(f"{'':16s} {'wall (s)':>9s} {'ratio':>6s} {'gap of the start (dB)':>22s}")
+    for label, (wall, start, gap) in rows.items():
+        print(f"{label:16s} {wall:9.1f} {wall / base:6.2f} {gap:22.2f}   {start}")
 
 
 if __name__ == "__main__":

@@ -134,3 +134,17 @@ def test_a_soil_damping_beyond_the_effect_s_range_is_fitted_at_its_end_and_says_
     assert fit.parameters["quality_factor"] == pytest.approx(4.0, rel=0.05)
     assert "quality_factor" in fit.note and "(lower bound)" in fit.note, fit.note
     assert fit.heldout_gap_after < fit.heldout_gap_before
+
+
+@pytest.mark.parametrize("name", ["soil_layer", "soil_damping"])
+def test_a_start_search_on_the_response_grid_never_shares_records_with_the_fit(name):
+    """The start search's records (transfer on the impulse response's grid) are cached apart from the
+    fit's, whose key stays the plain ``record_key`` of the effect's name."""
+    from urva_exudyn.diagnosis.effects import effect
+    from urva_exudyn.diagnosis.model import record_key
+    fitted = effect(name)
+    search = dataclasses.replace(fitted, transfer_grid="response")
+    values = {p.name: p.default for p in fitted.parameters}
+    assert fitted.transfer_grid == "record"
+    assert fitted.record_key(values) == record_key(name, fitted.check(values))
+    assert search.record_key(values) != fitted.record_key(values)

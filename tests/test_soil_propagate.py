@@ -23,13 +23,14 @@ def test_fourier_round_trip_loses_nothing():
     np.testing.assert_allclose(back, forces, rtol=0, atol=1e-10 * np.abs(forces).max())
 
 
-def test_harmonic_steady_state_matches_the_transfer_function():
+@pytest.mark.parametrize("transfer_grid", ["record", "response"])
+def test_harmonic_steady_state_matches_the_transfer_function(transfer_grid):
     dt, f0, amplitude = 1e-3, 40.0, 1e3
     t = np.arange(2000) * dt
     force = amplitude * np.sin(2 * np.pi * f0 * t) * np.clip(t / 0.2, 0, 1)   # 0.2 s fade-in
     receiver = np.array([[0.0, 5.0]])
     motion = propagate(t, force[None], [0.0], SOIL, receiver, subdivisions=MESH,
-                       frequency_max_hz=FMAX, **SLEEPER)
+                       frequency_max_hz=FMAX, transfer_grid=transfer_grid, **SLEEPER)
     h = transfer_to_points(foundation_response(RectangleMesh(0.24, 2.6, *MESH), SOIL, [f0]),
                            receiver)[0, 0]
     expected = -amplitude * np.abs(h) * np.sin(2 * np.pi * f0 * t + np.angle(h))   # force down, u up
@@ -44,11 +45,13 @@ def test_harmonic_steady_state_matches_the_transfer_function():
                                atol=0.01 * amplitude * np.abs(h) * 2 * np.pi * f0)
 
 
-def test_static_load_gives_the_static_settlement():
-    t = np.arange(500) * 1e-3
+@pytest.mark.parametrize("transfer_grid", ["record", "response"])
+def test_static_load_gives_the_static_settlement(transfer_grid):
+    t = np.arange(1500) * 1e-3
     force = np.full((1, t.size), 2e4)
     receivers = np.array([[0.0, 2.0], [3.0, 0.0]])
-    motion = propagate(t, force, [0.0], SOIL, receivers, subdivisions=MESH, frequency_max_hz=FMAX, **SLEEPER)
+    motion = propagate(t, force, [0.0], SOIL, receivers, subdivisions=MESH, frequency_max_hz=FMAX,
+                       transfer_grid=transfer_grid, **SLEEPER)
     h0 = transfer_to_points(foundation_response(RectangleMesh(0.24, 2.6, *MESH), SOIL, [0.0]),
                             receivers)[0].real
     np.testing.assert_allclose(motion.displacement_m, -2e4 * h0[:, None] * np.ones(t.size),
@@ -230,3 +233,49 @@ def test_a_second_pass_by_on_the_same_ground_reuses_the_transfer_and_gets_the_sa
         other = propagate(t, forces, sleepers, soil, points, subdivisions=MESH, frequency_max_hz=FMAX, **SLEEPER)
         assert TRANSFERS.misses == misses + 1
         assert not np.allclose(other.velocity_m_s, fresh.velocity_m_s, rtol=1e-3, atol=0)
+
+
+def _moving_load(t, sleeper_x, speed_m_s=6.0):
+    """Forces of a wheel load passing the sleepers (a 0.1 s pulse each) plus an impact at 3 m."""
+    arrival = 0.1 + sleeper_x[:, None] / speed_m_s
+    pulse = 4e4 * np.exp(-((t[None] - arrival) / 0.05) ** 2)
+    impact = 3e3 * np.exp(-((t[None] - 0.1 - 3.0 / speed_m_s) / 0.004) ** 2) * np.exp(-(sleeper_x[:, None] - 3.0) ** 2)
+    return 1e4 + pulse + impact
+
+
+def test_transfer_on_the_response_grid_is_the_record_grid_transfer_when_as_long():
+    from urva_exudyn.soil.propagate import lowpass_taper, response_transfer
+    import scipy.fft
+    mesh = RectangleMesh(0.24, 2.6, *MESH)
+    points = np.array([[0.0, 3.0], [4.0, 6.0]])
+    dt, n = 1e-3, 600
+    f = scipy.fft.rfftfreq(n, dt)
+    taper = lowpass_taper(f, FMAX)
+    kept = np.flatnonzero(taper > 0)
+    direct = transfer_to_points(foundation_response(mesh, SOIL, f[kept]), points) * taper[kept, None]
+    same = response_transfer(ground_model(SOIL), mesh, points, dt, n, n, kept, FMAX, 0.8)
+    np.testing.assert_allclose(same, direct, rtol=0, atol=1e-12 * np.abs(direct).max())
+
+
+def test_response_grid_reproduces_the_record_grid_on_a_pass_by():
+    """The resampled transfer cuts the impulse response to [-PRECURSOR_S, D] (below EXACT_BELOW_HZ it is
+    the record grid's): against the record grid, at 2 and 8 m from a 7 m run of sleepers, measured
+    0.001 and 0.013 % (RMS) in displacement, 0.04 and 0.54 % in velocity; the bound is 1 %."""
+    t = np.arange(3000) * 1e-3
+    sleeper_x = np.arange(12) * 0.6
+    forces = _moving_load(t, sleeper_x)
+    receivers = np.array([[3.0, 2.0], [3.0, 8.0]])
+    runs = {grid: propagate(t, forces, sleeper_x, SOIL, receivers, subdivisions=MESH, frequency_max_hz=FMAX,
+                            transfer_grid=grid, **SLEEPER) for grid in ("record", "response")}
+    assert "resampled" in runs["response"].padding and "resampled" not in runs["record"].padding
+    for quantity in ("displacement_m", "velocity_m_s"):
+        exact, fast = getattr(runs["record"], quantity), getattr(runs["response"], quantity)
+        error = np.sqrt(np.mean((fast - exact) ** 2, axis=1) / np.mean(exact ** 2, axis=1))
+        assert np.all(error < 0.01), (quantity, error)
+
+
+def test_unknown_transfer_grid_is_refused():
+    t = np.arange(200) * 1e-3
+    with pytest.raises(InputError, match="transfer_grid"):
+        propagate(t, np.ones((1, t.size)), [0.0], SOIL, [[0.0, 3.0]], subdivisions=MESH, frequency_max_hz=FMAX,
+                  transfer_grid="coarse", **SLEEPER)

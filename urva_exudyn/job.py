@@ -179,7 +179,7 @@ def run(scenario, *, solution_file: str | Path | None = None, progress: bool = F
 
 
 def ground_motion(scenario, passby, *, soil=None, receivers_xy_m=None, subdivisions=None,
-                  progress: bool = False):
+                  progress: bool = False, transfer_grid: str = "record"):
     """The ground motion a pass-by causes: the soil stage of ``urva run``, of the diagnosis and of the blind trial.
 
     The force each sleeper puts into the ground (``passby.sleeper_force_n``,
@@ -203,6 +203,9 @@ def ground_motion(scenario, passby, *, soil=None, receivers_xy_m=None, subdivisi
         Subdisk mesh of a sleeper; default: advised for the soil (eq. 11).
     progress : bool
         Show a progress bar.
+    transfer_grid : {"record", "response"}
+        Where the soil's transfer is computed (:func:`urva_exudyn.soil.propagate`; "record", the
+        default, is ``urva run``'s; "response" is faster and approximate, for searches).
 
     Returns
     -------
@@ -224,7 +227,7 @@ def ground_motion(scenario, passby, *, soil=None, receivers_xy_m=None, subdivisi
     return propagate(passby.time_s, options.sleeper_force_factor * passby.sleeper_force_n, passby.sleeper_x_m,
                      model, receivers_xy_m, sleeper_width_m=track.sleeper_width_m,
                      sleeper_length_m=track.sleeper_length_m, frequency_max_hz=options.frequency_max_hz,
-                     subdivisions=subdivisions, quiet=not progress)
+                     subdivisions=subdivisions, quiet=not progress, transfer_grid=transfer_grid)
 
 
 #: the record must hold this many periods of the soil stage's frequency limit

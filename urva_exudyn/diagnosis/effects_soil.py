@@ -164,18 +164,25 @@ class SearchedSoilEffect(Effect):
     """A soil effect that searches its own start on the fitted runs before the catalogue's common fit:
     :meth:`coarse_grid`, then a bounded least-squares refinement of every parameter from its best point
     (:func:`searched_start`, :attr:`refine_evaluations` evaluations), affordable because a soil effect
-    reuses the base pass-by.
+    reuses the base pass-by.  The search computes the soil's transfer on its impulse response's own
+    grid (``transfer_grid="response"`` of :func:`urva_exudyn.soil.propagate`: 3-5 times faster on
+    whole pass-by records, a few per cent off); the common fit and every reported record use the
+    scenario's model ("record").
 
     Attributes
     ----------
     start : dict or None
         The start found by :meth:`prepared` on the fitted runs (SI units, as the effect's parameters);
         None: not searched, the grid is :meth:`coarse_grid`.
+    transfer_grid : {"record", "response"}
+        Where the soil's transfer is computed ("response" only in the start search); part of the
+        records' cache key.
     """
 
     #: evaluations of the refinement from the grid's best point
     refine_evaluations: ClassVar[int] = 20
     start: dict | None = field(default=None, compare=False)
+    transfer_grid: str = "record"
 
     def coarse_grid(self, model):
         """The points searched first (each subclass its own).
@@ -210,11 +217,16 @@ class SearchedSoilEffect(Effect):
         model = ev.models[fit_runs[0]]
         if not model.ground_sensors:
             return self
-        start = searched_start(ev, self, fit_runs, self.coarse_grid(model), self.refine_evaluations)
+        search = dataclasses.replace(self, transfer_grid="response")
+        start = searched_start(ev, search, fit_runs, self.coarse_grid(model), self.refine_evaluations)
         return dataclasses.replace(self, start=start)
 
     def grid(self, model):
         return [dict(self.start)] if self.start is not None else self.coarse_grid(model)
+
+    def record_key(self, values):
+        key = super().record_key(values)
+        return key if self.transfer_grid == "record" else key + (("transfer_grid", self.transfer_grid),)
 
 
 #: the (thickness_m, layer_c_s_m_s) grid of soil_layer's own search, at the base soil's Q: the gap is
@@ -293,7 +305,7 @@ class SoilLayer(SearchedSoilEffect):
         soil = self.layered(model.scenario.soil, values)
         with warnings.catch_warnings():    # the base soil's mesh, coarser than eq. 11 advises for the layer
             warnings.simplefilter("ignore", MeshWarning)
-            return model.from_passby(model.base_passby, soil, _base_mesh(model))
+            return model.from_passby(model.base_passby, soil, _base_mesh(model), self.transfer_grid)
 
 
 def _quality(soil) -> float:
@@ -379,7 +391,8 @@ class SoilDamping(SearchedSoilEffect):
                                    q_reference_hz=SOIL_DAMPING_REFERENCE_HZ)
 
     def _apply(self, model, values):
-        return model.from_passby(model.base_passby, self.damped(model.scenario.soil, values))
+        return model.from_passby(model.base_passby, self.damped(model.scenario.soil, values),
+                                 transfer_grid=self.transfer_grid)
 
     def derived(self, values, model=None):
         """Q at 10, 50 and 100 Hz, and the attenuation alpha at f0 (1/m; for n = 1 it does not depend on frequency).

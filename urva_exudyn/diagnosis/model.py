@@ -267,7 +267,7 @@ class RunModel:
         x0 = pb.wheel(self.scenario.vehicle.leading_contact.name).x_start_m
         return float(x0), float(x0 + self.speed_m_s * float(pb.time_s[-1]))
 
-    def propagate(self, passby, soil=None, subdivisions=None):
+    def propagate(self, passby, soil=None, subdivisions=None, transfer_grid: str = "record"):
         """Ground motion at the run's ground sensors: :func:`urva_exudyn.job.ground_motion`, the soil
         stage of ``urva run`` with the scenario's ``[soil_model]``.
 
@@ -279,13 +279,17 @@ class RunModel:
             Replaces the scenario's soil (None: the scenario's).
         subdivisions : (int, int), optional
             Subdisk mesh of a sleeper (None: the mesh advised for the soil).
+        transfer_grid : {"record", "response"}
+            Where the soil's transfer is computed ("record": ``urva run``'s; "response": the soil
+            effects' start searches, :func:`urva_exudyn.soil.propagate`).
 
         Returns
         -------
         GroundMotion
             Displacement (m) and velocity (m/s) at the receivers, one row per ground sensor.
         """
-        return ground_motion(self.scenario, passby, soil=soil, subdivisions=subdivisions)
+        return ground_motion(self.scenario, passby, soil=soil, subdivisions=subdivisions,
+                             transfer_grid=transfer_grid)
 
     def record(self, passby, ground_displacement=None, ground_velocity=None) -> SimRecord:
         """The run's channels from a pass-by and the ground motion at the receivers.
@@ -318,7 +322,7 @@ class RunModel:
                 signals[s.name], quantities[s.name] = ground_velocity[i], "velocity"
         return SimRecord(passby.time_s, signals, quantities, phase_times(passby, self.scenario))
 
-    def from_passby(self, passby, soil=None, subdivisions=None) -> SimRecord:
+    def from_passby(self, passby, soil=None, subdivisions=None, transfer_grid: str = "record") -> SimRecord:
         """The run's channels of a pass-by, the ground ones by :meth:`propagate`.
 
         Parameters
@@ -329,6 +333,8 @@ class RunModel:
             Replaces the scenario's soil.
         subdivisions : (int, int), optional
             Subdisk mesh of a sleeper.
+        transfer_grid : {"record", "response"}
+            Where the soil's transfer is computed (:meth:`propagate`).
 
         Returns
         -------
@@ -337,7 +343,7 @@ class RunModel:
         """
         if not self.ground_sensors:
             return self.record(passby)
-        g = self.propagate(passby, soil, subdivisions)
+        g = self.propagate(passby, soil, subdivisions, transfer_grid)
         return self.record(passby, g.displacement_m, g.velocity_m_s)
 
     def cached_record(self, key, make) -> SimRecord:

@@ -427,14 +427,16 @@ def _transfer(response: FoundationResponse, points: np.ndarray) -> np.ndarray:
     dr = mesh.subdisk_radius_m
     out = np.empty((f.size, points.shape[0]), dtype=complex)
     # blocks small enough for the CPU cache: eq. 4 is a dozen elementwise passes, memory-bound
-    # on large blocks (1.6x faster on 32k-element blocks than on 1M-element ones)
+    # on large blocks (1.6x faster on 32k-element blocks than on 1M-element ones); the frequencies
+    # outermost, so that a Green's function with tables per frequency (the layered one) makes each
+    # frequency's table once, even when its cache cannot hold every frequency's
     block = max(1, min(block_elements, CACHE_BLOCK_ELEMENTS))
     point_step = max(1, min(points.shape[0], block // n))
-    for p0 in range(0, points.shape[0], point_step):
-        distance = np.linalg.norm(points[p0:p0 + point_step, None, :] - centres[None], axis=-1)
-        distance = np.maximum(distance, 1e-9 * dr)
-        f_step = max(1, block // distance.size)
-        for f0 in range(0, f.size, f_step):
+    distances = np.maximum(np.linalg.norm(points[:, None, :] - centres[None], axis=-1), 1e-9 * dr)
+    f_step = max(1, block // (min(point_step, points.shape[0]) * n))
+    for f0 in range(0, f.size, f_step):
+        for p0 in range(0, points.shape[0], point_step):
+            distance = distances[p0:p0 + point_step]
             fc = f[f0:f0 + f_step, None, None]
             if isinstance(green, PaperGreen):   # eq. 4 times the common eq. 3 factor, after the sum
                 influence = green.propagation(distance, fc, dr)

@@ -46,7 +46,8 @@ so that a profile whose layers all equal the halfspace gives the exact
 halfspace's subdisk method (``lamb.py``, eq. 3 self-term) to integration accuracy.
 
 Tables are cached per (profile, frequency, r range) in a bounded
-least-recently-used cache (:data:`CACHE_VALUES` complex values); Bessel
+least-recently-used cache (:data:`CACHE_VALUES` complex values, grown by ``prepare`` up to
+:data:`PREPARED_VALUES_MAX`); Bessel
 matrices of up to :data:`CACHED_MATRIX_ENTRIES` entries are cached (8 at
 most, 128 MB each), larger ones are computed in row blocks at each use.
 """
@@ -65,11 +66,15 @@ from .layered import LayeredSoil
 from .layered_stiffness import moduli, root, vertical_flexibility
 from .params import Soil
 
-__all__ = ["CACHE_VALUES", "KERNEL_CHUNK_VALUES", "SLOWEST_GROUP_FRACTION", "CACHED_MATRIX_ENTRIES", "Quadrature",
+__all__ = ["CACHE_VALUES", "PREPARED_VALUES_MAX", "KERNEL_CHUNK_VALUES", "SLOWEST_GROUP_FRACTION", "CACHED_MATRIX_ENTRIES", "Quadrature",
            "DEFAULT_QUADRATURE", "TABLES", "LayeredGreen"]
 
-#: Bound on the complex values held by the table cache (128 MB).
+#: Bound on the complex values held by the table cache at first (128 MB).
 CACHE_VALUES = 2**23
+#: :meth:`LayeredGreen.prepare` grows the cache's bound up to this many values (512 MB) when the
+#: frequencies asked for need more: tables made ahead and dropped before use would be made again
+#: one block at a time, with the large Bessel matrices recomputed for each block
+PREPARED_VALUES_MAX = 2**25
 #: Slowest arrival for the padding of a record: this fraction of the slowest Rayleigh speed
 #: (group velocities of a layered ground fall below its phase velocities).
 SLOWEST_GROUP_FRACTION = 0.7
@@ -294,6 +299,8 @@ class LayeredGreen:
     def prepare(self, frequency_hz, distance_max_m: float) -> None:
         """Tabulate every frequency at once (matrix-matrix products; cached).
 
+        The cache's bound grows to hold them all, up to :data:`PREPARED_VALUES_MAX` values.
+
         Parameters
         ----------
         frequency_hz : array_like
@@ -303,6 +310,9 @@ class LayeredGreen:
         """
         f = np.unique(np.asarray(frequency_hz, dtype=float))
         if f.size:
+            needed = self._table_values(f, float(distance_max_m))
+            if needed > TABLES.max_size:
+                TABLES.max_size = min(PREPARED_VALUES_MAX, needed)
             self._tables(f, float(distance_max_m))
 
     def point(self, distance_m, frequency_hz, radius_m=None):
@@ -398,6 +408,16 @@ class LayeredGreen:
                 out[k] = t
         return out
 
+    def _table_sizes(self, frequency_hz, r_bucket: float) -> np.ndarray:
+        """Values of each frequency's table (a power of two, at least 64), and their steps (m)."""
+        steps = self._table_step_m(frequency_hz, r_bucket)
+        sizes = np.ceil(r_bucket / steps).astype(int) + 4
+        return 2 ** np.ceil(np.log2(np.maximum(sizes, 64))).astype(int), steps
+
+    def _table_values(self, frequency_hz, r_max_m: float) -> int:
+        """Complex values of the tables of these frequencies up to r_max_m."""
+        return int(self._table_sizes(frequency_hz, _r_bucket(r_max_m))[0].sum())
+
     def _table_step_m(self, frequency_hz, r_bucket: float) -> np.ndarray:
         """The table step h of each frequency (module docstring, 2.), m."""
         q = self.quadrature
@@ -412,9 +432,7 @@ class LayeredGreen:
 
     def _make_tables(self, frequency_hz: np.ndarray, r_bucket: float) -> list[_Table]:
         q = self.quadrature
-        steps = self._table_step_m(frequency_hz, r_bucket)
-        sizes = np.ceil(r_bucket / steps).astype(int) + 4
-        n_bucket = 2 ** np.ceil(np.log2(np.maximum(sizes, 64))).astype(int)
+        n_bucket, steps = self._table_sizes(frequency_hz, r_bucket)
         eta = self._eta_design()
         tables: list = [None] * frequency_hz.size
         for n in np.unique(n_bucket):

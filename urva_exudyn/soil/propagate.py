@@ -27,6 +27,11 @@ Steps (all vectorised, chunked over frequency so memory stays bounded):
 5. Inverse FFT: vertical displacement, and velocity as i omega times it
    (the paper derives the model displacement, section 4).
 
+The transfer of step 4 is computed at every frequency of the padded record
+(``transfer_grid="record"``, the default), or on the grid of its own impulse
+response, whose span is D, and resampled (``"response"``, faster on long
+records: :func:`response_transfer`).
+
 Sign convention: ``sleeper_forces_n`` is the force that a sleeper puts on the
 ground, positive DOWNWARD (compression: the tram's weight gives positive
 forces); displacement and velocity are positive UPWARD, so a
@@ -47,13 +52,43 @@ from ..kept import Kept
 from .foundation import RectangleMesh, advise_mesh, check_mesh, foundation_response, transfer_to_points
 from .model import GroundModel, as_ground_model
 
-__all__ = ["TAIL_S", "RAMP_S", "GroundMotion", "RecordSpectra", "check_record", "record_spectra",
-           "record_from_spectra", "lowpass_taper", "receiver_spectra", "TransferCache", "TRANSFERS", "propagate",
+__all__ = ["TAIL_S", "RAMP_S", "EXACT_BELOW_HZ", "GroundMotion", "RecordSpectra", "check_record", "record_spectra",
+           "record_from_spectra", "lowpass_taper", "receiver_spectra", "PRECURSOR_S", "TRANSFER_GRIDS",
+           "response_samples", "response_transfer", "TransferCache", "TRANSFERS", "propagate",
            "SurfaceMap", "surface_map"]
 
 #: Extra time after the slowest arrival, and the length of the return ramp (s).
 TAIL_S = 0.05
 RAMP_S = 0.05
+#: the time before zero that a resampled transfer's impulse response keeps, s: the precursor of
+#: constant-Q damping (not causal) and the ringing of the low-pass taper (:func:`response_transfer`)
+PRECURSOR_S = 0.2
+#: where ``propagate`` computes the transfer (see its ``transfer_grid``)
+TRANSFER_GRIDS = ("response", "record")
+#: below this frequency (Hz) a resampled transfer is computed at the record's own frequencies: constant-Q
+#: damping makes H jump at f = 0 (real there, complex just above), a 1/t tail that no response span holds
+EXACT_BELOW_HZ = 10.0
+#: bound on the values of one block of resampled impulse responses
+RESAMPLE_BLOCK_VALUES = 2**22
+
+
+def response_samples(delay_s: float, time_step_s: float) -> int:
+    """Samples of a transfer's impulse response: the delay D of the padding (module docstring, step 2)
+    plus :data:`PRECURSOR_S`, rounded up to a fast FFT length.
+
+    Parameters
+    ----------
+    delay_s : float
+        D, s: the slowest arrival plus :data:`TAIL_S`.
+    time_step_s : float
+        Sampling step, s.
+
+    Returns
+    -------
+    int
+        The impulse response's length in samples.
+    """
+    return scipy.fft.next_fast_len(int(math.ceil((delay_s + PRECURSOR_S) / time_step_s)), real=True)
 
 
 @dataclass(frozen=True)
@@ -340,15 +375,100 @@ def receiver_spectra(frequency_hz, force_spectra, sleeper_x_m, soil, receivers_x
     receivers = np.asarray(receivers_xy_m, dtype=float)
     sleeper_x = np.asarray(sleeper_x_m, dtype=float)
     unique, index = _relative_positions(receivers, sleeper_x, mesh)
-    out = np.empty((receivers.shape[0], f.size), dtype=complex)
-    per_frequency = max(unique.shape[0] * mesh.n_subdisks, index.size)
-    step = max(1, min(f.size, 4 * model.block_elements // per_frequency))
+    step = _frequency_step(model, mesh, unique, index, f.size)
     blocks = TRANSFERS.blocks(model, mesh, f, unique, step)
-    for start, h in zip(range(0, f.size, step), blocks):                     # h: (n_fc, n_u)
-        fs = force_spectra[:, start:start + step]
-        out[:, start:start + step] = -np.einsum("frs,sf->rf", h[:, index], fs)
+    return _applied(blocks, index, force_spectra, progress)
+
+
+def _frequency_step(model, mesh, points_xy, index, n_f: int) -> int:
+    """Frequencies per block of a transfer, within the soil model's bound on a temporary block."""
+    per_frequency = max(points_xy.shape[0] * mesh.n_subdisks, index.size)
+    return max(1, min(n_f, 4 * model.block_elements // per_frequency))
+
+
+def _applied(blocks, index, force_spectra, progress=None) -> np.ndarray:
+    """u_r(f) = -sum_s H(x_r - x_s, f) F_s(f): the transfer's blocks (each (n_fc, n_u)) on the force spectra."""
+    out = np.empty((index.shape[0], force_spectra.shape[1]), dtype=complex)
+    start = 0
+    for h in blocks:
+        fs = force_spectra[:, start:start + h.shape[0]]
+        out[:, start:start + h.shape[0]] = -np.einsum("frs,sf->rf", h[:, index], fs)
+        start += h.shape[0]
         if progress is not None:
             progress.update(h.shape[0])
+    return out
+
+
+def response_transfer(model, mesh, points_xy, time_step_s: float, n_response: int, n_fft: int,
+                      frequency_index, frequency_max_hz: float, lowpass_start_fraction: float,
+                      progress=None) -> np.ndarray:
+    """The tapered transfer H(x, f) at the record's frequencies, from H on the response's own grid.
+
+    H is computed at the frequencies of ``n_response`` samples, rfftfreq(n_response, dt), up to
+    f_max and times the low-pass taper; its inverse FFT is the band-limited impulse response over
+    n_response dt, of which the last :data:`PRECURSOR_S` are read as times before zero (the
+    precursor of constant-Q damping and of the taper).  Zero-padded to ``n_fft`` samples and
+    transformed, it gives H at the record's frequencies rfftfreq(n_fft, dt).  This is exact when
+    the impulse response lies within [-PRECURSOR_S, n_response dt - PRECURSOR_S], as the record's
+    padding assumes (module docstring, step 2), and takes n_fft / n_response times fewer Green's
+    function evaluations and rigid solves.  Constant-Q damping breaks it near f = 0 (H is real at
+    0 and complex just above: a tail like 1/t), so below :data:`EXACT_BELOW_HZ` H is computed at
+    the record's own frequencies (on a 4 s pass-by this took the velocity's difference from 0.4-3.8 %
+    to 0.05-0.3 % with the paper's law, and from 9-27 % to 0.2-0.6 % with a slow layer).
+
+    Parameters
+    ----------
+    model : GroundModel
+        The soil model.
+    mesh : RectangleMesh
+        The subdisk mesh of one sleeper.
+    points_xy : numpy.ndarray
+        (n_u, 2) receiver positions relative to a sleeper's centre, m.
+    time_step_s : float
+        The record's sampling step, s.
+    n_response : int
+        Samples of the impulse response (at most ``n_fft``).
+    n_fft : int
+        FFT length of the padded record.
+    frequency_index : array_like of int
+        The wanted bins of rfftfreq(n_fft, dt).
+    frequency_max_hz, lowpass_start_fraction : float
+        The low-pass taper (:func:`lowpass_taper`).
+    progress : tqdm.tqdm, optional
+        Advanced by the number of frequencies computed.
+
+    Returns
+    -------
+    numpy.ndarray
+        (len(frequency_index), n_u) complex transfer times the taper, m/N.
+    """
+    f = scipy.fft.rfftfreq(n_response, time_step_s)
+    taper = lowpass_taper(f, frequency_max_hz, lowpass_start_fraction)
+    kept = np.flatnonzero(taper > 0)
+    step = _frequency_step(model, mesh, points_xy, np.empty(0), kept.size)
+    coarse = np.zeros((f.size, points_xy.shape[0]), dtype=complex)
+    if kept.size:
+        half_diagonal = 0.5 * math.hypot(mesh.length_x_m, mesh.length_y_m)
+        model.green.prepare(f[kept], float(np.max(np.hypot(points_xy[:, 0], points_xy[:, 1]))) + half_diagonal)
+        blocks = TRANSFERS.blocks(model, mesh, f[kept], points_xy, step)
+        coarse[kept] = np.concatenate(blocks) * taper[kept, None]
+        if progress is not None:
+            progress.update(kept.size)
+    n_pre = min(n_response // 2, int(math.ceil(PRECURSOR_S / time_step_s)))
+    index = np.asarray(frequency_index, dtype=int)
+    out = np.empty((index.size, points_xy.shape[0]), dtype=complex)
+    columns = max(1, RESAMPLE_BLOCK_VALUES // n_fft)
+    for c in range(0, points_xy.shape[0], columns):
+        impulse = scipy.fft.irfft(coarse[:, c:c + columns], n=n_response, axis=0)
+        padded = np.zeros((n_fft, impulse.shape[1]))
+        padded[:n_response - n_pre] = impulse[:n_response - n_pre]
+        padded[n_fft - n_pre:] = impulse[n_response - n_pre:]
+        out[:, c:c + columns] = scipy.fft.rfft(padded, axis=0)[index]
+    fine = index / (n_fft * time_step_s)
+    low = np.flatnonzero(fine < EXACT_BELOW_HZ)
+    if low.size:
+        direct = np.concatenate(TRANSFERS.blocks(model, mesh, fine[low], points_xy, step))
+        out[low] = direct * lowpass_taper(fine[low], frequency_max_hz, lowpass_start_fraction)[:, None]
     return out
 
 
@@ -451,7 +571,7 @@ TRANSFERS = TransferCache()
 def propagate(time_s, sleeper_forces_n, sleeper_x_m, soil, receivers_xy_m, *,
               sleeper_width_m: float, sleeper_length_m: float, frequency_max_hz: float = 500.0,
               lowpass_start_fraction: float = 0.8, subdivisions: tuple[int, int] | None = None,
-              strict_mesh: bool = False, quiet: bool = True) -> GroundMotion:
+              strict_mesh: bool = False, quiet: bool = True, transfer_grid: str = "record") -> GroundMotion:
     """Ground motion at surface receivers from sleeper force histories (section 3.1).
 
     Parameters
@@ -484,6 +604,18 @@ def propagate(time_s, sleeper_forces_n, sleeper_x_m, soil, receivers_xy_m, *,
         :class:`~urva_exudyn.soil.foundation.MeshWarning`.
     quiet : bool
         No progress bar.
+    transfer_grid : {"record", "response"}
+        Where the soil's transfer is computed: "record" (default) at each of
+        the padded record's frequencies; "response" at the frequencies of its
+        own impulse response (the delay D of the padding plus
+        :data:`PRECURSOR_S`), resampled to the record's, except below
+        :data:`EXACT_BELOW_HZ` (:func:`response_transfer`): about
+        n_fft / n_response times fewer evaluations.  On a 4 s pass-by over
+        60 sleepers (``benchmarks/bench_transfer_grid.py``) it took 0.17 of
+        the time with the paper's law and 0.22 with a 0.9 m layer at 75 m/s,
+        and the velocity at 2, 8 and 20 m differed by 0.05-0.3 % and
+        0.2-0.6 % (RMS).  With coupling it is always "record".  The
+        diagnosis's start searches of soil effects use "response".
 
     Returns
     -------
@@ -512,6 +644,10 @@ def propagate(time_s, sleeper_forces_n, sleeper_x_m, soil, receivers_xy_m, *,
         raise InputError("must be an (n, 2) array of finite (x, y) in m", field="receivers_xy_m",
                          value=receivers.shape)
     _check_band(dt, frequency_max_hz, lowpass_start_fraction)
+    if transfer_grid not in TRANSFER_GRIDS:
+        raise InputError("must be \"response\" (the transfer on its impulse response's grid, resampled) "
+                         "or \"record\" (at every frequency of the padded record)", field="transfer_grid",
+                         value=transfer_grid)
     mesh = _sleeper_mesh(model, sleeper_width_m, sleeper_length_m, frequency_max_hz, subdivisions,
                          strict_mesh)
     r_max = (np.max(np.hypot(receivers[:, None, 0] - sleeper_x[None, :], np.abs(receivers[:, None, 1])))
@@ -520,23 +656,38 @@ def propagate(time_s, sleeper_forces_n, sleeper_x_m, soil, receivers_xy_m, *,
     record = record_spectra(forces, dt, delay)
     taper = lowpass_taper(record.frequency_hz, frequency_max_hz, lowpass_start_fraction)
     keep = np.flatnonzero(taper > 0)
+    n_response = response_samples(delay, dt)
+    resampled = transfer_grid == "response" and not model.coupling and n_response < record.n_fft
     progress = None
     if not quiet:
         from tqdm import tqdm
-        progress = tqdm(total=keep.size, desc="soil", unit="freq")
+        total = int(np.count_nonzero(lowpass_taper(scipy.fft.rfftfreq(n_response, dt), frequency_max_hz,
+                                                   lowpass_start_fraction))) if resampled else keep.size
+        progress = tqdm(total=total, desc="soil", unit="freq")
     spectra = np.zeros((receivers.shape[0], record.frequency_hz.size), dtype=complex)
-    model.green.prepare(record.frequency_hz[keep], r_max)
-    if model.coupling:
-        from .coupling import coupled_receiver_spectra
-
-        _relative_positions(receivers, sleeper_x, mesh)       # receivers outside the sleepers
-        spectra[:, keep] = coupled_receiver_spectra(
-            record.frequency_hz[keep], record.spectra[:, keep] * taper[keep], sleeper_x, model,
-            receivers, mesh, progress=progress)
+    if resampled:
+        unique, index = _relative_positions(receivers, sleeper_x, mesh)
+        h = response_transfer(model, mesh, unique, dt, n_response, record.n_fft, keep, frequency_max_hz,
+                              lowpass_start_fraction, progress)
+        step = _frequency_step(model, mesh, unique, index, keep.size)
+        spectra[:, keep] = _applied([h[k:k + step] for k in range(0, keep.size, step)], index,
+                                    record.spectra[:, keep])
+        grid = (f"the transfer computed at the {n_response}-sample impulse response's frequencies "
+                f"({n_response * dt:.3g} s) and resampled to the record's")
     else:
-        spectra[:, keep] = receiver_spectra(record.frequency_hz[keep],
-                                            record.spectra[:, keep] * taper[keep], sleeper_x, model,
-                                            receivers, mesh, progress=progress)
+        model.green.prepare(record.frequency_hz[keep], r_max)
+        grid = "the transfer computed at the record's frequencies"
+        if model.coupling:
+            from .coupling import coupled_receiver_spectra
+
+            _relative_positions(receivers, sleeper_x, mesh)       # receivers outside the sleepers
+            spectra[:, keep] = coupled_receiver_spectra(
+                record.frequency_hz[keep], record.spectra[:, keep] * taper[keep], sleeper_x, model,
+                receivers, mesh, progress=progress)
+        else:
+            spectra[:, keep] = receiver_spectra(record.frequency_hz[keep],
+                                                record.spectra[:, keep] * taper[keep], sleeper_x, model,
+                                                receivers, mesh, progress=progress)
     if progress is not None:
         progress.close()
     omega = 2.0 * np.pi * record.frequency_hz
@@ -546,7 +697,7 @@ def propagate(time_s, sleeper_forces_n, sleeper_x_m, soil, receivers_xy_m, *,
              f"value, returned to zero by a {record.ramp_s:.3g} s raised-cosine ramp and zero-padded "
              f"to {record.n_fft} samples ({record.padding_s:.3g} s appended before rounding); "
              f"no window on the record; raised-cosine low-pass from "
-             f"{lowpass_start_fraction * frequency_max_hz:g} to {frequency_max_hz:g} Hz")
+             f"{lowpass_start_fraction * frequency_max_hz:g} to {frequency_max_hz:g} Hz; {grid}")
     return GroundMotion(t, displacement, velocity, receivers, mesh, float(frequency_max_hz),
                         float(lowpass_start_fraction * frequency_max_hz), record.n_fft,
                         record.padding_s, record.ramp_s, words, model)
