@@ -22,10 +22,11 @@ refinement; ``soil_damping``): with the grid's points made in the worker
 processes, one task per point (``Evaluator.prefetch_points``), and all in the
 main process, each from empty caches; it prints both wall times, the ratio
 and whether the two found the same start.  With ``--compare grids`` it
-compares instead the search's soil transfer on its impulse response's grid
-(what the diagnosis does) with the same search on the record's grid, both
-with the points in the workers, and gives the gap of each start found,
-computed on the record's grid (the model the fit uses).
+times instead four of the grid's points with the soil transfer on the
+record's grid and on its impulse response's grid (both in the workers; the
+gap of each point on each grid), then the whole start search as the
+diagnosis makes it (on the response's grid) and the gap of its start on the
+record's grid (the model the fit uses).
 
     .venv/bin/python benchmarks/bench_diagnose.py [--effects soil_damping] [--record-s 3.4]
         [--catalogue soil_damping wheel_flat ...] [--workers 2] [--reuse 5] [--soil-search soil_layer]
@@ -176,43 +177,45 @@ def soil_search_table(measurement, scenario, name: str, workers: int) -> None:
     print(f"the same start: {same} ({rows['points in the workers'][1]})")
 
 
-def soil_grid_table(measurement, scenario, name: str, workers: int) -> None:
-    """Wall time of a soil effect's start search with the transfer on the response's grid and on the record's."""
+def soil_grid_table(measurement, scenario, name: str, workers: int, points: int = 4) -> None:
+    """A soil effect's grid points with the transfer on the record's grid and on the response's (wall time
+    and gap of each), then its whole start search as the diagnosis makes it (on the response's grid)."""
+    import dataclasses
+
     from urva_exudyn.diagnosis.effects import effect
-    from urva_exudyn.diagnosis.effects_soil import searched_start
     from urva_exudyn.diagnosis.evaluator import Evaluator
     from urva_exudyn.diagnosis.fit import split_runs
     from urva_exudyn.diagnosis.gap import scalar_gap
     from urva_exudyn.diagnosis.model import NONE
-    from urva_exudyn.soil import layered_green
-    from urva_exudyn.soil.propagate import TRANSFERS
 
     fitted = effect(name)
+    ev = Evaluator(measurement, scenario, workers=workers)
+    fit_runs, _ = split_runs(ev.runs)
+    ev.gaps(NONE, {}, range(len(ev.runs)))               # spans, base pass-bys, alignment: not timed
+    grid = fitted.coarse_grid(ev.models[fit_runs[0]])
+    chosen = grid[:: max(1, len(grid) // points)][:points]
     rows = {}
-    for label in ("record grid", "response grid"):
-        layered_green.TABLES.clear()
-        TRANSFERS.clear()
-        ev = Evaluator(measurement, scenario, workers=workers)
-        fit_runs, _ = split_runs(ev.runs)
-        ev.gaps(NONE, {}, range(len(ev.runs)))               # spans, base pass-bys, alignment: not timed
+    for label, variant in (("record grid", fitted), ("response grid", dataclasses.replace(fitted, transfer_grid="response"))):
         started = time.perf_counter()
-        if label == "record grid":
-            points = fitted.coarse_grid(ev.models[fit_runs[0]])
-            start = searched_start(ev, fitted, fit_runs, points, fitted.refine_evaluations)
-        else:
-            start = fitted.prepared(ev, fit_runs).start
-        wall = time.perf_counter() - started
-        gap = scalar_gap(ev.gaps(fitted, start, fit_runs))      # on the record's grid
-        rows[label] = (wall, start, gap)
-        ev.close()
-        print(f"{label}: {wall:.1f} s, start {start}, gap {gap:.2f} dB", flush=True)
+        ev.prefetch_points(variant, chosen, fit_runs)
+        gaps = [scalar_gap(ev.gaps(variant, p, fit_runs)) for p in chosen]
+        rows[label] = ((time.perf_counter() - started) / len(chosen), gaps)
+        print(f"{label}: {rows[label][0]:.1f} s per point, gaps {np.round(gaps, 2)}", flush=True)
+    started = time.perf_counter()
+    start = fitted.prepared(ev, fit_runs).start
+    search = time.perf_counter() - started
+    gap = scalar_gap(ev.gaps(fitted, start, fit_runs))      # on the record's grid: the fit's model
+    ev.close()
     spans = [s.end_s - s.start_s for s in ev.spans]
     base = rows["record grid"][0]
-    print(f"{name} start search on runs {fit_runs} (spans {min(spans):.2f}-{max(spans):.2f} s), {workers} workers:")
-    print(f"{'':16s} {'wall (s)':>9s} {'ratio':>6s} {'gap of the start (dB)':>22s}")
-    for label, (wall, start, gap) in rows.items():
-        print(f"{label:16s} {wall:9.1f} {wall / base:6.2f} {gap:22.2f}   {start}")
-
+    print(f"{name} on runs {fit_runs} (spans {min(spans):.2f}-{max(spans):.2f} s), {workers} workers, "
+          f"{len(chosen)} of its {len(grid)} grid points:")
+    print(f"{'':16s} {'s per point':>11s} {'ratio':>6s}   gap at each point (dB)")
+    for label, (wall, gaps) in rows.items():
+        print(f"{label:16s} {wall:11.1f} {wall / base:6.2f}   " + " ".join(f"{g:.2f}" for g in gaps))
+    print(f"the whole start search on the response grid ({len(grid)} points and "
+          f"{fitted.refine_evaluations} refinements): {search:.0f} s; start {start}, its gap on the record "
+          f"grid {gap:.2f} dB")
 
 if __name__ == "__main__":
     main()

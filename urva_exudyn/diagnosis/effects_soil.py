@@ -165,8 +165,8 @@ class SearchedSoilEffect(Effect):
     :meth:`coarse_grid`, then a bounded least-squares refinement of every parameter from its best point
     (:func:`searched_start`, :attr:`refine_evaluations` evaluations), affordable because a soil effect
     reuses the base pass-by.  The search computes the soil's transfer on its impulse response's own
-    grid (``transfer_grid="response"`` of :func:`urva_exudyn.soil.propagate`: 3-5 times faster on
-    whole pass-by records, a few per cent off); the common fit and every reported record use the
+    grid (``transfer_grid="response"`` of :func:`urva_exudyn.soil.propagate`: on a 4 s record, 0.17-0.22
+    of the time and a velocity 0.05-0.6 % off); the common fit and every reported record use the
     scenario's model ("record").
 
     Attributes
