@@ -433,7 +433,7 @@ def _transfer(response: FoundationResponse, points: np.ndarray) -> np.ndarray:
     block = max(1, min(block_elements, CACHE_BLOCK_ELEMENTS))
     point_step = max(1, min(points.shape[0], block // n))
     distances = np.maximum(np.linalg.norm(points[:, None, :] - centres[None], axis=-1), 1e-9 * dr)
-    f_step = max(1, block // (min(point_step, points.shape[0]) * n))
+    f_step = max(1, block // (point_step * n))
     for f0 in range(0, f.size, f_step):
         for p0 in range(0, points.shape[0], point_step):
             distance = distances[p0:p0 + point_step]

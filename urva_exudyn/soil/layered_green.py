@@ -408,7 +408,7 @@ class LayeredGreen:
                 out[k] = t
         return out
 
-    def _table_sizes(self, frequency_hz, r_bucket: float) -> np.ndarray:
+    def _table_sizes(self, frequency_hz, r_bucket: float) -> tuple[np.ndarray, np.ndarray]:
         """Values of each frequency's table (a power of two, at least 64), and their steps (m)."""
         steps = self._table_step_m(frequency_hz, r_bucket)
         sizes = np.ceil(r_bucket / steps).astype(int) + 4
