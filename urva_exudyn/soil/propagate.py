@@ -435,7 +435,7 @@ def response_transfer(model, mesh, points_xy, time_step_s: float, n_response: in
     frequency_max_hz, lowpass_start_fraction : float
         The low-pass taper (:func:`lowpass_taper`).
     progress : tqdm.tqdm, optional
-        Advanced by the number of frequencies computed.
+        Reset to the number of frequencies computed, and advanced by them.
 
     Returns
     -------
@@ -446,6 +446,11 @@ def response_transfer(model, mesh, points_xy, time_step_s: float, n_response: in
     taper = lowpass_taper(f, frequency_max_hz, lowpass_start_fraction)
     kept = np.flatnonzero(taper > 0)
     step = _frequency_step(model, mesh, points_xy, np.empty(0), kept.size)
+    index = np.asarray(frequency_index, dtype=int)
+    fine = index / (n_fft * time_step_s)
+    low = np.flatnonzero(fine < EXACT_BELOW_HZ)
+    if progress is not None:
+        progress.reset(total=kept.size + low.size)
     coarse = np.zeros((f.size, points_xy.shape[0]), dtype=complex)
     if kept.size:
         half_diagonal = 0.5 * math.hypot(mesh.length_x_m, mesh.length_y_m)
@@ -455,7 +460,6 @@ def response_transfer(model, mesh, points_xy, time_step_s: float, n_response: in
         if progress is not None:
             progress.update(kept.size)
     n_pre = min(n_response // 2, int(math.ceil(PRECURSOR_S / time_step_s)))
-    index = np.asarray(frequency_index, dtype=int)
     out = np.empty((index.size, points_xy.shape[0]), dtype=complex)
     columns = max(1, RESAMPLE_BLOCK_VALUES // n_fft)
     for c in range(0, points_xy.shape[0], columns):
@@ -464,11 +468,11 @@ def response_transfer(model, mesh, points_xy, time_step_s: float, n_response: in
         padded[:n_response - n_pre] = impulse[:n_response - n_pre]
         padded[n_fft - n_pre:] = impulse[n_response - n_pre:]
         out[:, c:c + columns] = scipy.fft.rfft(padded, axis=0)[index]
-    fine = index / (n_fft * time_step_s)
-    low = np.flatnonzero(fine < EXACT_BELOW_HZ)
     if low.size:
         direct = np.concatenate(TRANSFERS.blocks(model, mesh, fine[low], points_xy, step))
         out[low] = direct * lowpass_taper(fine[low], frequency_max_hz, lowpass_start_fraction)[:, None]
+        if progress is not None:
+            progress.update(low.size)
     return out
 
 
@@ -661,9 +665,7 @@ def propagate(time_s, sleeper_forces_n, sleeper_x_m, soil, receivers_xy_m, *,
     progress = None
     if not quiet:
         from tqdm import tqdm
-        total = int(np.count_nonzero(lowpass_taper(scipy.fft.rfftfreq(n_response, dt), frequency_max_hz,
-                                                   lowpass_start_fraction))) if resampled else keep.size
-        progress = tqdm(total=total, desc="soil", unit="freq")
+        progress = tqdm(total=keep.size, desc="soil", unit="freq")
     spectra = np.zeros((receivers.shape[0], record.frequency_hz.size), dtype=complex)
     if resampled:
         unique, index = _relative_positions(receivers, sleeper_x, mesh)
