@@ -182,7 +182,14 @@ def hanging_cost(repeats: int = 5) -> None:
 
 
 if __name__ == "__main__":
-    if sys.argv[1:] == ["cost"]:
+    import argparse
+    parser = argparse.ArgumentParser(description="The effects at the scale of real track and trams, on short "
+                                                 "synthetic campaigns made independently.")
+    parser.add_argument("case", nargs="?", default="",
+                        help="run only the cases whose label holds this text (all by default); 'cost': a hanging "
+                             "sleeper's cost in the pass-by instead")
+    args = parser.parse_args()
+    if args.case == "cost":
         hanging_cost()
     else:
-        main(sys.argv[1] if len(sys.argv) > 1 else "")
+        main(args.case)

@@ -93,6 +93,7 @@ def test_diagnosis_json_report_and_figures_follow_the_contract(trial, scenario, 
     assert 0 < fitted["soil_damping"]["wall_s"] < d["timing"]["wall_s"] and "wall_s" not in fitted["none"]
     report = (tmp_path / "d" / "report.md").read_text()
     assert "soil_damping" in report and "held-out gap from" in report
+    assert " It cannot be told apart from soil_layer" in report     # the summary's sentence on what it is confused with
     assert f"each effect's fit: soil_damping {fitted['soil_damping']['wall_s']:.0f} s." in report
     for name in ("gap_map_before.png", "gap_map_after.png"):
         assert (tmp_path / "d" / name).stat().st_size > 1000

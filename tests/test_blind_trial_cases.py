@@ -22,7 +22,7 @@ catalogue of effects at more than one stage of the path, smaller than the small 
   keeps the diagnosis at ``none``.
 
 The small trial's source effects (``wheel_flat``, ``rail_roughness``) are left out of the last two
-for time (the flat's location alone costs about 16 pass-bys a run).  With the small trial's whole
+for time (the flat's location alone costs 18 pass-bys a run).  With the small trial's whole
 catalogue of six, the void and the model-form case were diagnosed the same way (void: held-out gap
 7.82 -> 0.06 dB, the flat and the roughness 6.94 and 8.14; model-form: ``none``, the flat and the
 roughness left 1.69 and 1.66 dB of 1.71, sensor-balanced), at about 150 CPU s a case.  The cases run

@@ -165,3 +165,18 @@ def test_parameter_uncertainty_calls_the_calibrated_std_on_the_fit_s_jacobian():
         assert std[p.name] == pytest.approx(expected[k] * p.dvalue_du(values[p.name]), rel=1e-6)
     naive = np.sqrt(np.diag(independent_covariance(jac, residual_vector(g), w.sum() ** 2 / np.sum(w * w))))
     assert std["slope"] > 2.0 * naive[1] * params[1].dvalue_du(2.7)   # the channels' offsets err together
+
+
+def test_a_std_whose_two_sides_span_the_range_is_reported_undetermined():
+    from urva_exudyn.diagnosis.report import _fmt_params, undetermined
+    spacing = Parameter("spacing_m", 1.0, 40.0, 9.0, "m")
+    assert undetermined(spacing, 13.4, 27.0) and undetermined(spacing, 13.4, 9.75)
+    assert not undetermined(spacing, 13.4, 9.7) and not undetermined(spacing, 13.4, None)
+    assert not undetermined(spacing, 13.4, float("inf"))
+    q = Parameter("quality_factor", 5.0, 200.0, 30.0, "-", log=True)      # +-2 std in log units against ln 40
+    assert undetermined(q, 30.0, 30.0 * np.log(40.0) / 4) and not undetermined(q, 30.0, 30.0 * 0.9 * np.log(40.0) / 4)
+    fit = SimpleNamespace(effect="other_wheels", parameters={"spacing_m": 13.41, "load_ratio": 1.004, "count": 1},
+                          uncertainty={"spacing_m": 27.2, "load_ratio": 0.107})
+    text = _fmt_params(fit)
+    assert text == ("spacing_m = 13.41 +- 27 (not determined: +-2 std span its whole range), "
+                    "load_ratio = 1.004 +- 0.11, count = 1")

@@ -86,7 +86,7 @@ class PassBySettings:
         record at that rate.
     """
 
-    time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.03 % of 1e-5 s
+    time_step_s: float = 2e-5              # resolves the 1 mm x 5 mm step at 10 m/s: peaks within 0.11 % of 1e-5 s
     coarse_time_step_s: float | str | None = "auto"  # away from the impacts (None: time_step_s throughout); "auto":
     #                                        from the outputs' highest frequency, 1e-4 s for the default scenario
     fine_before_s: float = 0.002           # fine steps from this long before each wheel's encounter ...

@@ -176,8 +176,11 @@ Gaussian model of the profile holds the correlation that the roughness
 itself makes along the rail but, like the independent-cells estimate, not a
 model-form error (e.g. a vehicle transfer a few % off); they are not
 corrected here, since that likelihood couples all channels through the one
-profile and has no per-cluster terms to form a sandwich from, and their
-coverage on such data has not been measured.
+profile and has no per-cluster terms to form a sandwich from.  With one
+noise scale per band they held the truth within +-2 for 4 of 4 parameters
+in the two roughness campaigns of the whole-catalogue blind trial with
+model-form error (2 of 4 with one noise scale for all bands): a sample too
+small to call them calibrated.
 """
 from __future__ import annotations
 

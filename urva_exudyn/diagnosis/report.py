@@ -34,7 +34,7 @@ from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_M
 from .gap import DEFAULT_BANDS_HZ, GapMap, gap_map, plot_gap_map
 
 __all__ = ["Diagnosis", "diagnose", "verdict_text", "write_diagnosis", "plot_overlay", "markdown_report",
-           "NO_VEHICLE_SENSOR", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "confused_with"]
+           "NO_VEHICLE_SENSOR", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "confused_with", "undetermined"]
 
 #: what ground sensors alone cannot tell apart (said in the report when no run has a vehicle sensor)
 NO_VEHICLE_SENSOR = (
@@ -253,7 +253,7 @@ def verdict_text(d: Diagnosis) -> str:
                  + (f" (best: {runner.effect}, {runner.heldout_gap_before:.2f} -> {runner.heldout_gap_after:.2f} dB)"
                     if runner else "") + ": the diagnosis is none.")
     else:
-        params = ", ".join(_fmt_param(k, v, (best.uncertainty or {}).get(k)) for k, v in best.parameters.items())
+        params = _fmt_params(best)
         text += (f" It is best explained by {best.effect} ({EFFECTS[best.effect].description}), with {params or 'no parameter'},"
                  f" which shrinks the held-out gap from {best.heldout_gap_before:.2f} dB to "
                  f"{best.heldout_gap_after:.2f} dB (fitted runs: {best.gap_before:.2f} -> {best.gap_after:.2f} dB).")
@@ -262,7 +262,7 @@ def verdict_text(d: Diagnosis) -> str:
         combo = r.combination.effects
         if len(combo) > 1:
             second = combo[1]
-            params2 = ", ".join(_fmt_param(k, v, (second.uncertainty or {}).get(k)) for k, v in second.parameters.items())
+            params2 = _fmt_params(second)
             text += (f" A second effect on top of it, {second.effect} ({params2 or 'no parameter'}), shrinks the "
                      f"held-out gap by the threshold again: {combo[0].decision_after:.2f} -> "
                      f"{second.decision_after:.2f} dB (sensor-balanced).")
@@ -270,18 +270,51 @@ def verdict_text(d: Diagnosis) -> str:
             text += f" What remains lies in {d.after.top_cells[0].text()}."
         confusion = confused_with(best.effect)
         if confusion:
-            text += f" {confusion}"
+            text += f" It {confusion.rstrip('.')}."
     ev = d.evaluator
     if ev is not None and not ev.has_vehicle_sensor:
         text += " " + NO_VEHICLE_SENSOR
     return text
 
 
-def _fmt_param(name, value, std) -> str:
-    s = f"{name} = {value:.4g}"
-    if std is not None and np.isfinite(std):
-        s += f" +- {std:.2g}"
-    return s
+def undetermined(parameter, value: float, std: float | None) -> bool:
+    """Whether +-2 standard deviations of a fitted parameter span at least its whole range (in the
+    coordinates it is fitted in, log for a log parameter): the data do not determine it.
+
+    Parameters
+    ----------
+    parameter : Parameter
+        The effect's parameter.
+    value : float
+        Its fitted value (its unit).
+    std : float or None
+        Its standard deviation (its unit); None or not finite: False.
+
+    Returns
+    -------
+    bool
+        True when ``4 std`` is at least the range's width.
+    """
+    if std is None or not np.isfinite(std) or parameter.integer:
+        return False
+    return 4.0 * float(std) >= parameter.dvalue_du(value)
+
+
+def _fmt_params(fit) -> str:
+    """A fit's parameters as ``name = value +- std``, each std that spans its whole range flagged ('' when
+    it has none)."""
+    effect = EFFECTS.get(fit.effect)
+    ranges = {p.name: p for p in getattr(effect, "parameters", ())}
+    parts = []
+    for name, value in fit.parameters.items():
+        std = (fit.uncertainty or {}).get(name)
+        text = f"{name} = {value:.4g}"
+        if std is not None and np.isfinite(std):
+            text += f" +- {std:.2g}"
+            if name in ranges and undetermined(ranges[name], value, std):
+                text += " (not determined: +-2 std span its whole range)"
+        parts.append(text)
+    return ", ".join(parts)
 
 
 def write_diagnosis(d: Diagnosis, out: str | Path, *, plots: bool = True) -> None:
@@ -407,7 +440,7 @@ def markdown_report(d: Diagnosis, figures) -> str:
               "held-out balanced after (dB) | note |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for k, f in enumerate(r.fits, 1):
-        params = ", ".join(_fmt_param(n, v, (f.uncertainty or {}).get(n)) for n, v in f.parameters.items())
+        params = _fmt_params(f)
         lines.append(f"| {k} | {f.effect} | {f.stage} | {params or '-'} | {f.gap_before:.2f} -> {f.gap_after:.2f} | "
                      f"{f.heldout_gap_after:.2f} | {f.decision_after:.2f} | {f.note or '-'} |")
     combo = r.combination
@@ -416,9 +449,8 @@ def markdown_report(d: Diagnosis, figures) -> str:
         lines += [f"- {' + '.join(s['effects']) or 'base model'}: {s['heldout_balanced_gap']:.2f} dB"
                   for s in combo.steps]
         if len(combo.effects) > 1:
-            lines += [f"- accepted: {f.effect} ("
-                      + ", ".join(_fmt_param(n, v, (f.uncertainty or {}).get(n)) for n, v in f.parameters.items())
-                      + (f"; {f.note}" if f.note else "") + ")" for f in combo.effects]
+            lines += [f"- accepted: {f.effect} (" + _fmt_params(f) + (f"; {f.note}" if f.note else "") + ")"
+                      for f in combo.effects]
         if combo.tried and len(combo.effects) < 2:
             best = combo.tried[0]
             lines.append(f"- no second effect shrinks it by {combo.threshold_db:.2f} dB again (best on top: "
