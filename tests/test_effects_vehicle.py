@@ -108,10 +108,19 @@ def test_other_wheels_finds_a_second_vehicle_simulated_behind_the_first(tmp_path
         dataclasses.replace(s, vehicle=with_second_vehicle(s.vehicle, spacing)), {}))
     fit, std, _, e = fit_on(folder, scenario, effect("other_wheels"))
     assert e.located[0][0] == pytest.approx(spacing, abs=0.1)          # located before the fit
+    assert fit.derived["located_spacing_m"] == pytest.approx(spacing, abs=0.1)
     p = fit.parameters
     assert (p["count"], abs(p["spacing_m"] - spacing) <= 3 * std["spacing_m"]) == (1, True), (p, std)
     assert abs(p["load_ratio"] - 1.0) <= 3 * std["load_ratio"], (p, std)
     assert fit.heldout_gap_after < 0.3 * fit.heldout_gap_before
+
+
+def test_other_wheels_reports_the_located_spacing_nearest_the_fitted_one():
+    from urva_exudyn.diagnosis.effects_vehicle import OtherWheels
+    values = {"spacing_m": 13.41, "load_ratio": 1.0, "count": 2}
+    located = OtherWheels(located=((12.05, 0.2), (13.85, 0.22), (15.6, 0.2))).derived(values)
+    assert located == {"group_1_behind_m": 13.41, "group_2_behind_m": 26.82, "located_spacing_m": 13.85}
+    assert "located_spacing_m" not in OtherWheels().derived(values)       # not located: nothing to report
 
 
 def test_a_delay_longer_than_the_record_leaves_nothing_and_a_fraction_of_a_sample_is_exact():

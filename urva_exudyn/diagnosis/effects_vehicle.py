@@ -604,10 +604,17 @@ class OtherWheels(Effect):
         Returns
         -------
         dict
-            ``group_j_behind_m`` = j ``spacing_m`` (m) for j = 1 ... ``count``, and with a model ``delay_s``
-            = ``spacing_m`` / speed (s; group j arrives j times that later).
+            ``group_j_behind_m`` = j ``spacing_m`` (m) for j = 1 ... ``count``; with a model ``delay_s``
+            = ``spacing_m`` / speed (s; group j arrives j times that later); when the effect was located
+            (:meth:`prepared`), ``located_spacing_m``, the located spacing nearest the fitted one (m).  The
+            gap's windows follow the modelled vehicle, so a further group that passes after it lies in the
+            decay window, whose band energies hardly depend on when it passes: the gap can be flat in the
+            spacing (within 0.02 dB over 11-16 m in a blind-trial campaign), and the located spacing, from
+            the residual's envelope in time, is then the better estimate.
         """
         out = {f"group_{j}_behind_m": j * values["spacing_m"] for j in range(1, int(values["count"]) + 1)}
         if model is not None:
             out["delay_s"] = values["spacing_m"] / max(model.speed_m_s, 1e-9)
+        if self.located:
+            out["located_spacing_m"] = min((s for s, _ in self.located), key=lambda s: abs(s - values["spacing_m"]))
         return out
