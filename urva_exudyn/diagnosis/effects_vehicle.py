@@ -609,7 +609,7 @@ class OtherWheels(Effect):
             (:meth:`prepared`), ``located_spacing_m``, the located spacing nearest the fitted one (m).  The
             gap's windows follow the modelled vehicle, so a further group that passes after it lies in the
             decay window, whose band energies hardly depend on when it passes: the gap can be flat in the
-            spacing (within 0.02 dB over 11-16 m in a blind-trial campaign), and the located spacing, from
+            spacing (within 0.03 dB over 11-16 m in a blind-trial campaign), and the located spacing, from
             the residual's envelope in time, is then the better estimate.
         """
         out = {f"group_{j}_behind_m": j * values["spacing_m"] for j in range(1, int(values["count"]) + 1)}

@@ -449,8 +449,9 @@ def markdown_report(d: Diagnosis, figures) -> str:
         lines += [f"- {' + '.join(s['effects']) or 'base model'}: {s['heldout_balanced_gap']:.2f} dB"
                   for s in combo.steps]
         if len(combo.effects) > 1:
-            lines += [f"- accepted: {f.effect} (" + _fmt_params(f) + (f"; {f.note}" if f.note else "") + ")"
-                      for f in combo.effects]
+            details = ["; ".join(x for x in (_fmt_params(f), f.note) if x) for f in combo.effects]
+            lines += [f"- accepted: {f.effect}" + (f" ({text})" if text else "")
+                      for f, text in zip(combo.effects, details)]
         if combo.tried and len(combo.effects) < 2:
             best = combo.tried[0]
             lines.append(f"- no second effect shrinks it by {combo.threshold_db:.2f} dB again (best on top: "
