@@ -163,6 +163,27 @@ def test_a_rival_at_the_end_of_its_search_range_does_not_tie_the_best_effect():
     assert decide([none, layer, _fit("track_stiffness", 2.9, "track")], 4.0, noise_db=0.3)[1] == "none"
 
 
+def test_a_fit_at_the_end_of_its_range_yields_to_one_at_its_stage_inside_its_range_within_the_threshold():
+    """The seed-58 campaign of the whole-catalogue trial (balanced held-out gaps): a constant-Q damping
+    explained as well by a layer at the ends of its range; only within one stage, only within the threshold."""
+    import dataclasses
+    from urva_exudyn.diagnosis.fit import leading_fit, stage_ambiguity
+    none = _fit("none", 5.78, "none")
+    layer = dataclasses.replace(_fit("soil_layer", 1.35), at_range_end=True)
+    damping = _fit("soil_damping", 1.38)
+    track = dataclasses.replace(_fit("track_stiffness", 4.49, "track"), at_range_end=True)
+    ranked, winner, threshold = decide([none, layer, damping, track], 5.78, noise_db=0.21)
+    assert threshold == pytest.approx(0.2 * 5.78) and winner == "soil_damping"
+    assert [f.effect for f in ranked[:2]] == ["soil_damping", "soil_layer"]
+    assert decide([none, layer, _fit("soil_damping", 1.35 + 1.2), track], 5.78, noise_db=0.21)[1] == "soil_layer"
+    assert decide([none, dataclasses.replace(layer, at_range_end=False), damping], 5.78, 0.21)[1] == "soil_layer"
+    assert leading_fit([none, layer, dataclasses.replace(damping, at_range_end=True)], 1.16) is layer
+    # across stages nothing is swapped: a track fit inside its range still ties the layer's stage
+    other = _fit("track_stiffness", 1.5, "track")
+    assert leading_fit([none, layer, other], 1.16) is layer and stage_ambiguity([none, layer, other], 1.16)
+    assert decide([none, layer, other], 5.78, noise_db=0.21)[1] == "none"
+
+
 
 def _given_ranking(monkeypatch, stages, single, on_top):
     """rank_effects over effects whose fits are given (no model): ``single`` and ``on_top`` (fitted on
@@ -325,3 +346,23 @@ def test_an_effect_s_evaluations_align_near_its_own_anchor_and_a_pair_starts_at_
     assert ev.anchor_s(pair, 1) == 0.2069                     # the pair starts where its first effect's fit did
     ev.set_anchor(pair, 1, 0.2071)
     assert ev.anchor_s(pair, 1) == 0.2071 and ev.anchor_s(void, 1) == 0.2069
+
+
+def test_the_verdict_says_why_a_fit_at_the_end_of_its_range_was_not_named():
+    import dataclasses
+    from types import SimpleNamespace
+
+    from urva_exudyn.diagnosis.fit import Combination, Ranking
+    from urva_exudyn.diagnosis.report import verdict_text
+    none = _fit("none", 5.78, "none")
+    layer = dataclasses.replace(_fit("soil_layer", 1.35), at_range_end=True)
+    damping = dataclasses.replace(_fit("soil_damping", 1.38), parameters={"quality_factor": 5.06, "q_exponent": 0.15})
+    ranked, winner, threshold = decide([none, layer, damping], 5.78, noise_db=0.21)
+    ranking = Ranking(tuple(ranked), winner, threshold, 0.21, ("a",), ("b",), False, {}, Combination())
+    cell = SimpleNamespace(text=lambda: "ground_vel_z_8m, 80 Hz band, decay: -8 dB")
+    where = SimpleNamespace(top_cells=[cell], gap=7.0, path={"verdict": "it lies in the propagation"},
+                            silent_text="no measured energy lies where the model predicts none")
+    text = verdict_text(SimpleNamespace(ranking=ranking, where=where, after=None, evaluator=None))
+    assert "best explained by soil_damping" in text
+    assert ("soil_layer leaves less (1.35 against 1.38 dB, sensor-balanced), but at the end of its range, within "
+            "the threshold of soil_damping, which is named as it fits inside its range.") in text

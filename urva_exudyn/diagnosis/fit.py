@@ -66,7 +66,8 @@ without it (held-out gap at most ``MATCH_DB``) worse by more than
 the path (:func:`stage_ambiguity`): the best effect acting at another stage
 (source, track, soil) must leave a balanced held-out gap larger by the
 threshold as well (a rival whose fit lies at the end of its search range does
-not count).  Otherwise the answer is ``none``, except that two effects
+not count; nor does such a fit win where another at its stage, inside its
+range, leaves a gap within the threshold of it: :func:`leading_fit`).  Otherwise the answer is ``none``, except that two effects
 at different stages within the threshold of each other are accepted
 together when the pair passes the forward selection's rule below.  The stage
 rule was added after a model-form-error campaign (exact Lamb soil, pad,
@@ -204,7 +205,7 @@ from .gap import balanced_gap, noise_gap_db, residual_vector, scalar_gap, sensor
 __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_DB", "VETO_MIN_DB",
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
            "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
-           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity",
+           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity", "leading_fit",
            "vetoed", "decide", "rank_effects", "forward_selection", "backfit", "BACKFIT_SHARE", "INTEGER_ROUNDS",
            "INTEGER_MIN_GAIN_DB", "REALIGNED_NOTE_MS", "RANGE_END_TOLERANCE", "range_end_note"]
 
@@ -298,7 +299,8 @@ class EffectFit:
         Wall time of its preparation and fit in :func:`rank_effects`, s (NaN elsewhere).
     at_range_end : bool
         True when a fitted continuous parameter lies at a bound that limits its search
-        (:func:`range_end_note`): such a fit does not rival the best effect in :func:`stage_ambiguity`.
+        (:func:`range_end_note`): such a fit does not rival the best effect in :func:`stage_ambiguity`, and
+        yields to a fit at its stage inside its range within the threshold (:func:`leading_fit`).
     """
 
     effect: str
@@ -951,8 +953,9 @@ def threshold_db(base_heldout: float, noise_db: float) -> float:
 def decide(fits: Sequence[EffectFit], base_heldout: float, noise_db: float) -> tuple[list[EffectFit], str, float]:
     """Rank by the decision's held-out gap (``none`` included at the base gap); the winner, or ``none``.
 
-    The winner is the best effect that is not vetoed (:func:`vetoed`) and shrinks the held-out gap by at
-    least :func:`threshold_db`.
+    The winner is the best effect that is not vetoed (:func:`vetoed`), ends inside its range where another
+    does within the threshold (:func:`leading_fit`), and shrinks the held-out gap by at least
+    :func:`threshold_db`.
 
     Parameters
     ----------
@@ -970,11 +973,49 @@ def decide(fits: Sequence[EffectFit], base_heldout: float, noise_db: float) -> t
     """
     threshold = threshold_db(base_heldout, noise_db)
     ranked = sorted(fits, key=lambda f: f.decision_after)
-    best = next((f for f in ranked if f.effect != "none" and not f.vetoed), None)
+    best = leading_fit(fits, threshold)
     if (best is None or best.decision_before - best.decision_after < threshold
             or stage_ambiguity(fits, threshold) is not None):
         best = next(f for f in fits if f.effect == "none")
     return [best] + [f for f in ranked if f is not best], best.effect, threshold
+
+
+def leading_fit(fits: Sequence[EffectFit], threshold: float) -> EffectFit | None:
+    """The candidate for the winner: the effect (not ``none``, not vetoed) with the least sensor-balanced
+    held-out gap, unless its fit ends at a limit of its search range (``at_range_end``) and another fit
+    at the same stage of the path that ends inside its range leaves a gap within ``threshold`` of it:
+    then the best such fit.
+
+    A fit at the end of its range stands in for something its parametrisation cannot be (the report says
+    so), the same reason it is no rival in :func:`stage_ambiguity`; an effect at the same stage that
+    explains the gap as well from inside its range is the better answer.  Across stages nothing is
+    swapped: the fit at its range end still points at its stage, and a rival at another stage within the
+    threshold still leaves the answer at ``none`` (:func:`stage_ambiguity`).  Added after a whole-catalogue blind-trial campaign
+    (a constant-Q soil damping, Q 6.13, seed 58) was named ``soil_layer`` at the ends of its range
+    (5.99 m, 160 m/s: no layer, the base soil with the layer's Q, 6.13) by 0.03 dB over ``soil_damping``
+    (1.35 against 1.38 dB, threshold 1.16).
+
+    Parameters
+    ----------
+    fits : sequence of EffectFit
+        The fits, ``none`` among them.
+    threshold : float
+        The decision's threshold, dB.
+
+    Returns
+    -------
+    EffectFit or None
+        The candidate, None when no effect is left.
+    """
+    ranked = sorted((f for f in fits if f.effect != "none" and not f.vetoed), key=lambda f: f.decision_after)
+    if not ranked:
+        return None
+    best = ranked[0]
+    if best.at_range_end:
+        inside = next((f for f in ranked[1:] if f.stage == best.stage and not f.at_range_end
+                       and f.decision_after - best.decision_after < threshold), None)
+        return inside or best
+    return best
 
 
 def stage_ambiguity(fits: Sequence[EffectFit], threshold: float) -> tuple[EffectFit, EffectFit] | None:
@@ -1007,11 +1048,11 @@ def stage_ambiguity(fits: Sequence[EffectFit], threshold: float) -> tuple[Effect
     (EffectFit, EffectFit) or None
         (best, rival) when ambiguous.
     """
-    ranked = sorted((f for f in fits if f.effect != "none" and not f.vetoed), key=lambda f: f.decision_after)
-    if not ranked or ranked[0].decision_before - ranked[0].decision_after < threshold:
+    best = leading_fit(fits, threshold)
+    if best is None or best.decision_before - best.decision_after < threshold:
         return None
-    best = ranked[0]
-    rival = next((f for f in ranked[1:] if f.stage != best.stage and not f.at_range_end), None)
+    ranked = sorted((f for f in fits if f.effect != "none" and not f.vetoed), key=lambda f: f.decision_after)
+    rival = next((f for f in ranked if f is not best and f.stage != best.stage and not f.at_range_end), None)
     if rival is None or rival.decision_after - best.decision_after >= threshold:
         return None
     return best, rival

@@ -259,6 +259,12 @@ def verdict_text(d: Diagnosis) -> str:
                  f"{best.heldout_gap_after:.2f} dB (fitted runs: {best.gap_before:.2f} -> {best.gap_after:.2f} dB).")
         end = range_end_note(EFFECTS[best.effect], best.parameters)
         text += f" Its fit is {end}." if end else ""
+        yielded = next((f for f in r.fits if f.effect not in ("none", best.effect) and f.stage == best.stage
+                        and f.at_range_end and f.decision_after < best.decision_after), None)
+        if yielded is not None:
+            text += (f" {yielded.effect} leaves less ({yielded.decision_after:.2f} against "
+                     f"{best.decision_after:.2f} dB, sensor-balanced), but at the end of its range, within the "
+                     f"threshold of {best.effect}, which is named as it fits inside its range.")
         combo = r.combination.effects
         if len(combo) > 1:
             second = combo[1]
