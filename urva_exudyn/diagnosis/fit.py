@@ -165,6 +165,10 @@ sensor's optimum the same way and leaves a small residual (presumably the
 damping taking up a soil a few % off) is seen by neither and not counted:
 90 % coverage is not reached on such data (10 of 12 above, 83 %; a sample
 too small to say more, two thirds of it the one the band term was added on).
+In the whole-catalogue blind trial (18 campaigns, seed 50, benchmarks/README)
+18 of 20 parameters of correctly named effects lay within +-2 as run (90 %),
+and 24 of 26 (92 %) with four campaigns re-decided on their kept fits; the
+two outside are the soil's Q0 again (2.2 and 4.2 standard deviations off).
 The diagnosis has few clusters: two fitted runs with three sensors make 6,
 one fitted run with two ground sensors only 2, where the factor is 7 and
 the cluster term says little.  With one cluster (one sensor, one run) the
