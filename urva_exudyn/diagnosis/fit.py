@@ -993,11 +993,13 @@ def leading_fit(fits: Sequence[EffectFit], threshold: float) -> EffectFit | None
     A fit at the end of its range stands in for something its parametrisation cannot be (the report says
     so), the same reason it is no rival in :func:`stage_ambiguity`; an effect at the same stage that
     explains the gap as well from inside its range is the better answer.  Across stages nothing is
-    swapped: the fit at its range end still points at its stage, and a rival at another stage within the
-    threshold still leaves the answer at ``none`` (:func:`stage_ambiguity`).  Added after a whole-catalogue blind-trial campaign
-    (a constant-Q soil damping, Q 6.13, seed 58) was named ``soil_layer`` at the ends of its range
-    (5.99 m, 160 m/s: no layer, the base soil with the layer's Q, 6.13) by 0.03 dB over ``soil_damping``
-    (1.35 against 1.38 dB, threshold 1.16).
+    swapped: the fit at its range end still points at its stage, and a rival at another stage within
+    the threshold still leaves the answer at ``none`` (:func:`stage_ambiguity`).  Added after a
+    whole-catalogue blind-trial campaign (a constant-Q soil damping, Q 6.13, seed 58) was named
+    ``soil_layer`` at the ends of its range (5.99 m, 160 m/s: no layer, the base soil with the layer's
+    Q, 6.13) by 0.03 dB over ``soil_damping`` (1.35 against 1.38 dB, threshold 1.16); it also turns the
+    trial's other ``soil_damping`` campaign (seed 158, first seen after the rule was written: a layer at
+    160 m/s, 0.85 against 1.02 dB, threshold 0.79), and no other of the 28 kept campaigns re-decided.
 
     Parameters
     ----------
