@@ -184,7 +184,6 @@ def test_a_fit_at_the_end_of_its_range_yields_to_one_at_its_stage_inside_its_ran
     assert decide([none, layer, other], 5.78, noise_db=0.21)[1] == "none"
 
 
-
 def _given_ranking(monkeypatch, stages, single, on_top):
     """rank_effects over effects whose fits are given (no model): ``single`` and ``on_top`` (fitted on
     top of the winner) are the held-out gaps by effect name, the base model's is 4 dB, the noise 0.3 dB;
