@@ -225,7 +225,8 @@ def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair
 
     ranking = _given_ranking(monkeypatch, {"soil_layer": "soil", "track_stiffness": "track", "soil_damping": "soil"},
                              {"soil_layer": 2.0, "track_stiffness": 2.5, "soil_damping": 3.6},  # layer, stiffness tie
-                             {"track_stiffness": pair_gap, "soil_damping": 1.95})
+                             {"track_stiffness": pair_gap, "soil_damping": 1.95,
+                              "soil_layer": 2.2})            # the layer on top of the stiffness: 0.3 < 0.5
     assert ranking.threshold_db == pytest.approx(0.8)                     # 0.2 x 4 dB; the tie is 0.5 dB
     assert [f.effect for f in ranking.combination.tried][:1] == ["track_stiffness"]   # the rival first
     assert fit.threshold_db(2.0, 0.3) == pytest.approx(0.5)              # the second step's threshold
@@ -236,6 +237,26 @@ def test_two_stages_that_tie_are_named_only_together_as_a_pair(monkeypatch, pair
     else:
         assert ranking.winner == "none" and ranking.fits[0].effect == "none"
         assert ranking.combination.names == ()
+
+
+@pytest.mark.parametrize("layer_on_top, winner", [(1.95, "soil_layer"), (2.05, "none")])
+def test_a_tie_that_no_pair_resolves_goes_to_the_best_if_on_top_of_its_rival_it_still_passes(
+        monkeypatch, layer_on_top, winner):
+    """nested_tie_break: the stiffness on top of the layer adds too little (2.0 -> 1.9, threshold 0.5), so
+    no pair; the layer on top of the stiffness (2.5 -> ...) must shrink it by threshold_db(2.5) = 0.5."""
+    ranking = _given_ranking(monkeypatch, {"soil_layer": "soil", "track_stiffness": "track"},
+                             {"soil_layer": 2.0, "track_stiffness": 2.5},
+                             {"track_stiffness": 1.9, "soil_layer": layer_on_top})
+    assert ranking.winner == winner
+    tie = ranking.combination.tie_break
+    if winner == "none":
+        assert tie is None and ranking.combination.names == () and ranking.fits[0].effect == "none"
+    else:
+        assert ranking.combination.names == ("soil_layer",) and ranking.fits[0].effect == "soil_layer"
+        assert tie == {"rival": "track_stiffness", "rival_balanced_gap": 2.5, "on_top_balanced_gap": 1.95,
+                       "threshold_db": pytest.approx(0.5)}
+        assert ranking.combination.to_json()["tie_break"]["rival"] == "track_stiffness"
+        assert [s["effects"] for s in ranking.combination.steps] == [[], ["soil_layer"]]
 
 
 def test_none_wins_when_no_effect_shrinks_the_heldout_gap_by_the_threshold():
@@ -365,3 +386,22 @@ def test_the_verdict_says_why_a_fit_at_the_end_of_its_range_was_not_named():
     assert "best explained by soil_damping" in text
     assert ("soil_layer leaves less (1.35 against 1.38 dB, sensor-balanced), but at the end of its range, within "
             "the threshold of soil_damping, which is named as it fits inside its range.") in text
+
+
+def test_the_verdict_says_how_a_tie_of_two_stages_was_broken():
+    from types import SimpleNamespace
+
+    from urva_exudyn.diagnosis.fit import Combination, Ranking
+    from urva_exudyn.diagnosis.report import verdict_text
+    fits = (_fit("sleeper_coupling", 2.05), _fit("wheel_flat", 2.61, "source"), _fit("none", 2.97, "none"))
+    tie = {"rival": "wheel_flat", "rival_balanced_gap": 2.61, "on_top_balanced_gap": 1.69, "threshold_db": 0.52}
+    ranking = Ranking(fits, "sleeper_coupling", 0.59, 0.21, ("a",), ("b",), False, {},
+                      Combination((fits[0],), (), (), 0.5, tie))
+    cell = SimpleNamespace(text=lambda: "ground_vel_z_8m, 80 Hz band, decay: -4 dB")
+    where = SimpleNamespace(top_cells=[cell], gap=2.9, path={"verdict": "it lies in the source"},
+                            silent_text="0.8 % of the measured energy lies where the model predicts none")
+    text = verdict_text(SimpleNamespace(ranking=ranking, where=where, after=None, evaluator=None))
+    assert "best explained by sleeper_coupling" in text and "the diagnosis is none" not in text
+    assert ("It tied with wheel_flat at another stage of the path, and no pair passed; but on top of wheel_flat it "
+            "still shrinks the held-out gap by the threshold (2.61 -> 1.69 dB, sensor-balanced, against 0.52), "
+            "while wheel_flat on top of it does not: it explains what wheel_flat does, and more.") in text

@@ -69,7 +69,9 @@ threshold as well (a rival whose fit lies at the end of its search range does
 not count; nor does such a fit win where another at its stage, inside its
 range, leaves a gap within the threshold of it: :func:`leading_fit`).  Otherwise the answer is ``none``, except that two effects
 at different stages within the threshold of each other are accepted
-together when the pair passes the forward selection's rule below.  The stage
+together when the pair passes the forward selection's rule below, and the
+best alone when no pair passes but, fitted on top of its rival, it still
+shrinks the gap by the threshold (:func:`nested_tie_break`).  The stage
 rule was added after a model-form-error campaign (exact Lamb soil, pad,
 ballast and soil speeds 2-4 % off, no effect) was pinned on ``soil_layer``
 (balanced held-out gap 1.71 -> 0.83 dB, at its bounds: 0.3 m, 160 m/s), with
@@ -209,7 +211,7 @@ from .gap import balanced_gap, noise_gap_db, residual_vector, scalar_gap, sensor
 __all__ = ["MIN_REDUCTION_DB", "MIN_RELATIVE_REDUCTION", "NOISE_FACTOR", "MATCH_DB", "VETO_MIN_DB",
            "VETO_RELATIVE", "COMBINE_CANDIDATES", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "DEFAULT_MAX_EVALUATIONS", "Evaluator", "split_runs",
            "EffectFit", "fit_effect", "parameter_uncertainty", "independent_covariance",
-           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity", "leading_fit",
+           "cluster_covariance", "band_effective_cells", "calibrated_std", "residual_clusters", "Ranking", "Combination", "threshold_db", "stage_ambiguity", "leading_fit", "nested_tie_break",
            "vetoed", "decide", "rank_effects", "forward_selection", "backfit", "BACKFIT_SHARE", "INTEGER_ROUNDS",
            "INTEGER_MIN_GAIN_DB", "REALIGNED_NOTE_MS", "RANGE_END_TOLERANCE", "range_end_note"]
 
@@ -877,12 +879,17 @@ class Combination:
         The second effects fitted on top of the first, best first.
     threshold_db : float
         The reduction the second step had to reach, dB (NaN when none was tried).
+    tie_break : dict or None
+        When two stages tied and no pair passed, but the best effect on top of its rival still shrank
+        the gap by the threshold (:func:`nested_tie_break`): ``{"rival", "rival_balanced_gap",
+        "on_top_balanced_gap", "threshold_db"}`` (dB).  None otherwise.
     """
 
     effects: tuple = ()
     steps: tuple = ()
     tried: tuple = ()
     threshold_db: float = math.nan
+    tie_break: Mapping | None = None
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -898,7 +905,8 @@ class Combination:
                 "steps": [dict(s) for s in self.steps],
                 "second_threshold_db": None if math.isnan(self.threshold_db) else self.threshold_db,
                 "tried": [{"effect": f.effect, "parameters": dict(f.parameters),
-                           "heldout_balanced_gap_after": f.decision_after, "vetoed": f.vetoed} for f in self.tried]}
+                           "heldout_balanced_gap_after": f.decision_after, "vetoed": f.vetoed} for f in self.tried],
+                "tie_break": None if self.tie_break is None else dict(self.tie_break)}
 
 
 @dataclass(frozen=True)
@@ -1181,6 +1189,52 @@ def backfit(ev: Evaluator, effects: Mapping[str, Effect], first: EffectFit, seco
     return None if refit.vetoed else refit
 
 
+def nested_tie_break(ev: Evaluator, effects: Mapping[str, Effect], best: EffectFit, rival: EffectFit,
+                     fit_runs: Sequence[int], held_runs: Sequence[int], noise_db: float, *,
+                     max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS) -> dict | None:
+    """Break a tie of two stages that no pair resolved: fit the best effect on top of its rival.
+
+    The forward selection has fitted the rival on top of the best, and it did not shrink the gap by the
+    second threshold: given the best, the rival adds nothing.  If the best, on top of the rival, still
+    shrinks the rival's gap by the threshold (:func:`threshold_db` of the rival's gap), it explains what
+    the rival does and more, and is named alone; else the tie stands (``none``).  A nested comparison of
+    the two one-effect models, each against the pair.  Added after a whole-catalogue blind-trial
+    campaign (a sleeper coupling, seed 156) tied with a 0.13 mm wheel flat that took up model-form error
+    at the axle box: the flat on top of the coupling 2.05 -> 1.72 dB (threshold 0.5), the coupling on
+    top of the flat 2.61 -> 1.69 dB (threshold 0.52); in three ``none`` campaigns tied between
+    ``soil_damping`` and ``track_stiffness`` (seeds 50, 70, 170), the damping on top of the stiffness
+    shrank the gap by 0.07-0.12 dB only, so they stay ``none``.  Costs one more fit, on a tie only.
+
+    Parameters
+    ----------
+    ev : Evaluator
+        The runs against the model.
+    effects : mapping of str to Effect
+        The prepared effects by name.
+    best, rival : EffectFit
+        The tied pair (:func:`stage_ambiguity`), each fitted alone.
+    fit_runs, held_runs : sequence of int
+        Indices of the fitted and held-out runs.
+    noise_db : float
+        The noise gap, dB.
+    max_evaluations : int, optional
+        Model evaluations of the refinement.
+
+    Returns
+    -------
+    dict or None
+        :attr:`Combination.tie_break` when the best passes on top of the rival, else None.
+    """
+    under = (effects[rival.effect], dict(rival.parameters))
+    fit = fit_effect(ev, OnTop.of(under[0], under[1], effects[best.effect]), fit_runs, held_runs,
+                     max_evaluations=max_evaluations, base=_base_gaps(ev, fit_runs, held_runs, under))
+    threshold = threshold_db(rival.decision_after, noise_db)
+    if fit.vetoed or rival.decision_after - fit.decision_after < threshold:
+        return None
+    return {"rival": rival.effect, "rival_balanced_gap": rival.decision_after,
+            "on_top_balanced_gap": fit.decision_after, "threshold_db": threshold}
+
+
 def _none_first(fits: Sequence[EffectFit]) -> list[EffectFit]:
     """The fits with ``none`` first, the others by their decision's held-out gap."""
     none = next(f for f in fits if f.effect == "none")
@@ -1246,8 +1300,16 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
                                      max_evaluations=max_evaluations, candidates=candidates)
                    if combine else Combination((ranked[0],) if winner != "none" else (), (), ()))
     if ambiguous is not None and combine:
+        tie_break = None
+        if len(combination.effects) < 2:
+            tie_break = nested_tie_break(ev, prepared, ranked[0], ranked[1], fit_runs, held_runs, noise,
+                                         max_evaluations=max_evaluations)
         if len(combination.effects) == 2:
             winner = ranked[0].effect                  # accepted as a pair across the two stages
+        elif tie_break is not None:
+            winner = ranked[0].effect                  # alone: on top of its rival it still passes, not so the rival
+            combination = Combination((ranked[0],), combination.steps[:2], combination.tried,
+                                      combination.threshold_db, tie_break)
         else:
             ranked, winner = _none_first(ranked), "none"
             combination = Combination((), combination.steps[:1], combination.tried, combination.threshold_db)

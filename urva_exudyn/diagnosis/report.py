@@ -259,6 +259,13 @@ def verdict_text(d: Diagnosis) -> str:
                  f"{best.heldout_gap_after:.2f} dB (fitted runs: {best.gap_before:.2f} -> {best.gap_after:.2f} dB).")
         end = range_end_note(EFFECTS[best.effect], best.parameters)
         text += f" Its fit is {end}." if end else ""
+        tie = r.combination.tie_break
+        if tie:
+            text += (f" It tied with {tie['rival']} at another stage of the path, and no pair passed; but on top of "
+                     f"{tie['rival']} it still shrinks the held-out gap by the threshold "
+                     f"({tie['rival_balanced_gap']:.2f} -> {tie['on_top_balanced_gap']:.2f} dB, sensor-balanced, "
+                     f"against {tie['threshold_db']:.2f}), while {tie['rival']} on top of it does not: it explains "
+                     f"what {tie['rival']} does, and more.")
         yielded = next((f for f in r.fits if f.effect not in ("none", best.effect) and f.stage == best.stage
                         and f.at_range_end and f.decision_after < best.decision_after), None)
         if yielded is not None:
@@ -441,7 +448,8 @@ def markdown_report(d: Diagnosis, figures) -> str:
               f"An effect is accepted when it shrinks the held-out gap (sensor-balanced: every sensor weighs "
               f"the same) by at least {r.threshold_db:.2f} dB, a source effect only if it makes no "
               "matching sensor worse, and only if the best effect at another stage of the path leaves a gap "
-              "larger by the threshold too (otherwise the two are accepted only together, as a pair).", "",
+              "larger by the threshold too (otherwise the two are accepted only together, as a pair, or the best "
+              "alone if on top of its rival it still passes while the rival on top of it does not).", "",
               "| rank | effect | stage | parameters | gap fitted before -> after (dB) | held-out after (dB) | "
               "held-out balanced after (dB) | note |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
