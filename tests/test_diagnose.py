@@ -198,7 +198,7 @@ def _given_ranking(monkeypatch, stages, single, on_top):
         def prepared(self, ev, fit_runs):
             return self
 
-    def given_fit(ev, effect, fit_runs, held_runs, *, max_evaluations=None, base=None):
+    def given_fit(ev, effect, fit_runs, held_runs, *, max_evaluations=None, base=None, start=None):
         gap = on_top[effect.name] if isinstance(effect, OnTop) else single[effect.name]
         return EffectFit(effect.name, effect.stage, {}, {}, 4.0, gap, base["heldout"], gap, 1)
 

@@ -1182,11 +1182,17 @@ def backfit(ev: Evaluator, effects: Mapping[str, Effect], first: EffectFit, seco
     one, two = effects[first.effect], effects[second.effect]
     if not one.parameters or all(p.integer for p in one.parameters):
         return None
-    under = (two, dict(second.parameters))
-    refit = fit_effect(ev, OnTop.of(two, second.parameters, one), fit_runs, held_runs,
-                       max_evaluations=max_evaluations, base=_base_gaps(ev, fit_runs, held_runs, under),
-                       start=first.parameters)
+    refit = _fit_on_top(ev, two, second.parameters, one, fit_runs, held_runs, max_evaluations,
+                        start=first.parameters)
     return None if refit.vetoed else refit
+
+
+def _fit_on_top(ev: Evaluator, under: Effect, under_values: Mapping[str, float], top: Effect,
+                fit_runs: Sequence[int], held_runs: Sequence[int], max_evaluations: int | None,
+                start: Mapping[str, float] | None = None) -> EffectFit:
+    """``top`` fitted on top of ``under`` at ``under_values``, its gaps before being ``under``'s."""
+    return fit_effect(ev, OnTop.of(under, under_values, top), fit_runs, held_runs, max_evaluations=max_evaluations,
+                      base=_base_gaps(ev, fit_runs, held_runs, (under, dict(under_values))), start=start)
 
 
 def nested_tie_break(ev: Evaluator, effects: Mapping[str, Effect], best: EffectFit, rival: EffectFit,
@@ -1225,9 +1231,8 @@ def nested_tie_break(ev: Evaluator, effects: Mapping[str, Effect], best: EffectF
     dict or None
         :attr:`Combination.tie_break` when the best passes on top of the rival, else None.
     """
-    under = (effects[rival.effect], dict(rival.parameters))
-    fit = fit_effect(ev, OnTop.of(under[0], under[1], effects[best.effect]), fit_runs, held_runs,
-                     max_evaluations=max_evaluations, base=_base_gaps(ev, fit_runs, held_runs, under))
+    fit = _fit_on_top(ev, effects[rival.effect], rival.parameters, effects[best.effect], fit_runs, held_runs,
+                      max_evaluations)
     threshold = threshold_db(rival.decision_after, noise_db)
     if fit.vetoed or rival.decision_after - fit.decision_after < threshold:
         return None

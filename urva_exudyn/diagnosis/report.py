@@ -266,8 +266,8 @@ def verdict_text(d: Diagnosis) -> str:
                      f"({tie['rival_balanced_gap']:.2f} -> {tie['on_top_balanced_gap']:.2f} dB, sensor-balanced, "
                      f"against {tie['threshold_db']:.2f}), while {tie['rival']} on top of it does not: it explains "
                      f"what {tie['rival']} does, and more.")
-        yielded = next((f for f in r.fits if f.effect not in ("none", best.effect) and f.stage == best.stage
-                        and f.at_range_end and f.decision_after < best.decision_after), None)
+        least = min((f for f in r.fits if f.effect != "none" and not f.vetoed), key=lambda f: f.decision_after)
+        yielded = least if least is not best and least.at_range_end else None     # leading_fit passed it over
         if yielded is not None:
             text += (f" {yielded.effect} leaves less ({yielded.decision_after:.2f} against "
                      f"{best.decision_after:.2f} dB, sensor-balanced), but at the end of its range, within the "
