@@ -11,7 +11,11 @@
     shared Bessel matrix, no table); timed on a few frequencies and scaled to all of them, and
     their agreement;
 (c) the tables' wavenumber kernel evaluated in cache-sized chunks (``KERNEL_CHUNK_VALUES``) against
-    one pass per table block (as before): wall time and agreement.
+    one pass per table block (as before): wall time and agreement;
+(d) the tables' Bessel transform, its real-wavenumber block taken as one real product on the
+    kernel's (re, im) pairs (``_real_times_complex``) against numpy's real @ complex, which copies
+    the real matrix to complex and takes four times the operations (as before): wall time of the
+    tables and agreement.
 
 Run:  .venv/bin/python benchmarks/bench_soil_layered.py [--repeat 2] [--plain-frequencies 6]
 """
@@ -126,6 +130,7 @@ def main() -> None:
     print("largest difference on the sampled frequencies, relative to the largest |u| at that frequency: "
           + ", ".join(f"{f:.0f} Hz {e:.1e}" for f, e in zip(sample, error)))
     chunked_kernel(soil, keep, args.repeat)
+    real_transform(soil, keep, args.repeat)
 
 
 def chunked_kernel(soil, frequency_hz, repeat: int) -> None:
@@ -155,6 +160,35 @@ def chunked_kernel(soil, frequency_hz, repeat: int) -> None:
         difference = np.abs(values["chunked"] - values["one pass"]).max() / np.abs(values["one pass"]).max()
         print(f"| {thickness} m at {c_s:.0f} m/s over Haeren | {times['chunked']:.2f} | {times['one pass']:.2f} | "
               f"{times['one pass'] / times['chunked']:.2f} | {difference:.1e} |", flush=True)
+
+
+def real_transform(soil, frequency_hz, repeat: int) -> None:
+    """(d) the real Bessel block as one real product on (re, im) pairs against numpy's complex product."""
+    print(f"\n(d) tables of {frequency_hz.size} frequencies up to 16 m (Bessel matrices made beforehand), "
+          f"the real-wavenumber block of the transform as a real product on (re, im) pairs or as numpy's "
+          f"real @ complex; median of {repeat}")
+    print("| profile | real pairs (s) | real @ complex (s) | ratio | largest relative difference |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    pairs = layered_green._real_times_complex
+    for thickness, c_s in ((1.5, 100.0), (0.5, 65.0)):
+        profile = one_layer_profile(soil, thickness, c_s, 15.0)
+        layered_green.LayeredGreen(profile).prepare(frequency_hz, 16.0)        # the Bessel matrices
+        times, values = {}, {}
+        for label, product in (("pairs", pairs), ("complex", lambda real, x: real @ x)):
+            layered_green._real_times_complex = product
+            spent = []
+            for _ in range(repeat):
+                layered_green.TABLES.clear()
+                green = layered_green.LayeredGreen(profile)
+                start = time.perf_counter()
+                green.prepare(frequency_hz, 16.0)
+                spent.append(time.perf_counter() - start)
+            times[label] = float(np.median(spent))
+            values[label] = green.point(np.array([0.5, 4.0, 15.0])[:, None], frequency_hz[None, :])
+        layered_green._real_times_complex = pairs
+        difference = np.abs(values["pairs"] - values["complex"]).max() / np.abs(values["complex"]).max()
+        print(f"| {thickness} m at {c_s:.0f} m/s over Haeren | {times['pairs']:.2f} | {times['complex']:.2f} | "
+              f"{times['complex'] / times['pairs']:.2f} | {difference:.1e} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -217,7 +217,7 @@ def _transform(n: int, eta_design: float, q: Quadrature, nodes, n_c):
     """x (n_f, n_k) -> (n, n_f): sum_j J0(kappa_j i) x_j, by the cached matrix or in row blocks."""
     if n * nodes.size <= CACHED_MATRIX_ENTRIES:
         j_c, j_r = _bessel_matrix(n, eta_design, q)
-        return lambda x: j_c @ x[:, :n_c].T + j_r @ x[:, n_c:].T
+        return lambda x: j_c @ x[:, :n_c].T + _real_times_complex(j_r, x[:, n_c:].T)
 
     def blocks(x):
         out = np.empty((n, x.shape[0]), dtype=complex)
@@ -225,9 +225,17 @@ def _transform(n: int, eta_design: float, q: Quadrature, nodes, n_c):
         for i0 in range(0, n, step):
             i = np.arange(i0, min(n, i0 + step), dtype=float)[:, None]
             out[i0:i0 + i.shape[0]] = (scipy.special.jv(0, i * nodes[None, :n_c]) @ x[:, :n_c].T
-                                       + scipy.special.j0(i * nodes[None, n_c:].real) @ x[:, n_c:].T)
+                                       + _real_times_complex(scipy.special.j0(i * nodes[None, n_c:].real),
+                                                             x[:, n_c:].T))
         return out
     return blocks
+
+
+def _real_times_complex(real: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """real @ x for a real matrix and a complex one, as one real product on x's (re, im) pairs:
+    numpy's ``real @ x`` would copy ``real`` to complex and take four times the operations."""
+    pairs = np.ascontiguousarray(x, dtype=np.complex128).view(np.float64)     # (k, 2 m): re, im pairs
+    return (real @ pairs).view(np.complex128)
 
 
 @dataclass
@@ -352,7 +360,8 @@ class LayeredGreen:
         s = x - i0
         weights = (-(s - 1) * (s - 2) * (s - 3) / 6, s * (s - 2) * (s - 3) / 2,
                    -s * (s - 1) * (s - 3) / 2, s * (s - 1) * (s - 2) / 6)
-        remainder = sum(w * stacked[inverse, i0 + j] for j, w in enumerate(weights))
+        flat, values = inverse * width + i0, stacked.ravel()
+        remainder = sum(w * values[flat + j] for j, w in enumerate(weights))
         a = np.array([t.scale for t in tables])[inverse]
         c0 = np.array([t.c0 for t in tables])[inverse]
         g = np.array([t.g_top for t in tables])[inverse]
