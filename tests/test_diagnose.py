@@ -212,7 +212,7 @@ def _given_ranking(monkeypatch, stages, single, on_top):
     monkeypatch.setattr(fit, "parameter_uncertainty", lambda *args, **kwargs: {})
     runs = [SimpleNamespace(name=f"r{k}", conditions=SimpleNamespace(speed_m_s=v, tyre_stiffness_n_per_m=t))
             for k, (v, t) in enumerate(((5.56, 1.45e8), (5.56, 1.3e7), (8.33, 1.45e8), (8.33, 1.3e7)))]
-    ev = SimpleNamespace(runs=runs, gaps=lambda *args: [])
+    ev = SimpleNamespace(runs=runs, gaps=lambda *args: [], journaled=lambda label, compute: compute())
     return fit.rank_effects(ev, [Given(name=n, stage=stage) for n, stage in stages.items()])
 
 

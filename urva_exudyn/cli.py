@@ -287,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
     int
         The exit code: 0 done, 2 bad input (:class:`~urva_exudyn.errors.UrvaError`),
         3 solver failure (:class:`~urva_exudyn.errors.SolverError`), 130
-        interrupted (Ctrl-C; a sweep resumes when run again).  argparse's own
+        interrupted (Ctrl-C; a sweep or a diagnosis resumes when run again).  argparse's own
         usage errors exit with code 2 through ``SystemExit``.
     """
     parser = _build_parser()
@@ -308,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"urva {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        resume = "; run it again to resume" if args.command == "sweep" else ""
+        resume = "; run it again to resume" if args.command in ("sweep", "diagnose") else ""
         print(f"urva {args.command}: interrupted{resume}", file=sys.stderr)
         return 130
     return 0

@@ -1,6 +1,8 @@
 """``urva diagnose`` and ``urva blind-trial`` (the lead wires :func:`register` into ``urva_exudyn.cli``)."""
 from __future__ import annotations
 
+import sys
+
 from ..errors import InputError
 
 __all__ = ["register"]
@@ -36,6 +38,9 @@ def register(commands, common) -> None:
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: min(2, CPUs))")
     p.add_argument("--no-combine", action="store_true",
                    help="skip the forward selection (a second effect on top of the first)")
+    p.add_argument("--no-resume", action="store_true",
+                   help="start anew: ignore the steps an interrupted diagnosis into the same --out kept "
+                        "(default: read them back and go on)")
     p.set_defaults(func=_run_diagnose)
 
     b = commands.add_parser(
@@ -69,9 +74,12 @@ def _run_diagnose(args) -> None:
     d = diagnose(args.measurement, scenario, out=args.out, effects=args.effects,
                  band_hz=tuple(args.band) if args.band else DEFAULT_BAND_HZ, plots=not args.no_plots,
                  progress=not args.quiet, scheduler=args.scheduler, workers=args.workers,
-                 combine=not args.no_combine)
+                 combine=not args.no_combine, resume=not args.no_resume)
     if not args.quiet:
         from .report import verdict_text
+        if d.timing.get("resumed_steps"):
+            print(f"urva diagnose: resumed: {d.timing['resumed_steps']} steps read back from the journal of an "
+                  "interrupted run", file=sys.stderr)
         print(verdict_text(d))
 
 

@@ -44,6 +44,7 @@ import numpy as np
 
 from .align import DEFAULT_BAND_HZ, align_run
 from .gap import DEFAULT_BANDS_HZ, RunGap, run_gap
+from .journal import NO_JOURNAL
 from .model import NONE, Effect, RunModel, SimRecord, base_passby_job, records_job
 
 __all__ = ["Evaluator", "MAX_SPAN_S", "SPAN_MARGIN_S", "SPAN_ITERATIONS", "LIMITED_SETTLE_S", "COVER_SAMPLES", "Span",
@@ -168,6 +169,8 @@ class Evaluator:
         self.evaluations = 0
         self._aligned: dict = {}
         self._anchors: dict = {}
+        #: where the costly steps of a diagnosis are kept (:mod:`urva_exudyn.diagnosis.journal`)
+        self.journal = NO_JOURNAL
         self.models = [RunModel(r, scenario) for r in self.runs]
         self.shift_s = [0.0] * len(self.runs)
         self.spans: list[Span | None] = [None] * len(self.runs)
@@ -372,6 +375,43 @@ class Evaluator:
             The shift, s.
         """
         self._anchors[(effect.alignment_keys[0], i)] = float(shift_s)
+
+    def anchors(self) -> dict:
+        """A copy of every anchor set so far (:meth:`set_anchor`), for :meth:`restore_anchors`.
+
+        Returns
+        -------
+        dict
+            (alignment key, run index) -> shift, s.
+        """
+        return dict(self._anchors)
+
+    def restore_anchors(self, anchors: Mapping) -> None:
+        """Make ``anchors`` (from :meth:`anchors`) the anchors set so far.
+
+        Parameters
+        ----------
+        anchors : mapping
+            (alignment key, run index) -> shift, s.
+        """
+        self._anchors = dict(anchors)
+
+    def journaled(self, label: str, compute):
+        """``compute()``, or its result read back from :attr:`journal` (:meth:`Journal.step`).
+
+        Parameters
+        ----------
+        label : str
+            What the step is.
+        compute : callable
+            ``compute() -> result``.
+
+        Returns
+        -------
+        object
+            The step's result.
+        """
+        return self.journal.step(label, compute, self)
 
     def aligned(self, effect: Effect, values: Mapping[str, float], i: int, *, search: bool = False):
         """The run ``i`` aligned with ``effect`` at ``values``, and the simulation's contact phase times.

@@ -1115,12 +1115,13 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
     others = [f for f in ranking_fits[1:] if f.effect not in ("none", first.effect) and f.effect in effects]
     if candidates is not None:
         others = others[:candidates]
-    start = _base_gaps(ev, fit_runs, held_runs, under)
+    start = ev.journaled(f"gaps of {first.effect}", lambda: _base_gaps(ev, fit_runs, held_runs, under))
     tried = []
     for f in others:
         top = OnTop.of(under[0], under[1], effects[f.effect])
-        fit = fit_effect(ev, top, fit_runs, held_runs, max_evaluations=max_evaluations, base=start)
-        tried.append(fit)
+        tried.append(ev.journaled(f"{f.effect} on top of {first.effect}",
+                                  lambda top=top: fit_effect(ev, top, fit_runs, held_runs,
+                                                             max_evaluations=max_evaluations, base=start)))
     tried.sort(key=lambda f: f.decision_after)
     accepted = [first]
     best = next((f for f in tried if not f.vetoed), None)
@@ -1128,19 +1129,24 @@ def forward_selection(ev: Evaluator, ranking_fits: Sequence[EffectFit], effects:
     if best is not None:
         refit = None
         if BACKFIT_SHARE * second_threshold <= first.decision_after - best.decision_after < second_threshold:
-            refit = backfit(ev, effects, first, best, fit_runs, held_runs, max_evaluations=max_evaluations)
+            refit = ev.journaled(f"{first.effect} refitted on top of {best.effect}",
+                                 lambda: backfit(ev, effects, first, best, fit_runs, held_runs,
+                                                 max_evaluations=max_evaluations))
         use_refit = refit is not None and refit.decision_after < best.decision_after
         pair = refit if use_refit else best                       # the fit whose gaps are the pair's
         if first.decision_after - pair.decision_after >= second_threshold:
             if use_refit:
-                std = parameter_uncertainty(ev, OnTop.of(effects[best.effect], best.parameters,
-                                                         effects[first.effect]), refit.parameters, fit_runs)
+                std = ev.journaled(f"uncertainty {first.effect} on top of {best.effect}",
+                                   lambda: parameter_uncertainty(ev, OnTop.of(effects[best.effect], best.parameters,
+                                                                              effects[first.effect]),
+                                                                 refit.parameters, fit_runs))
                 refitted = f"refitted on top of {best.effect} (one backfitting step)"
                 accepted = [EffectFit(**{**refit.__dict__, "uncertainty": std,
                                          "note": "; ".join(filter(None, (refitted, refit.note)))})]
                 under = (effects[first.effect], dict(refit.parameters))
-            std = parameter_uncertainty(ev, OnTop.of(under[0], under[1], effects[best.effect]), best.parameters,
-                                        fit_runs)
+            std = ev.journaled(f"uncertainty {best.effect} on top of {first.effect}",
+                               lambda: parameter_uncertainty(ev, OnTop.of(under[0], under[1], effects[best.effect]),
+                                                             best.parameters, fit_runs))
             accepted.append(EffectFit(**{**best.__dict__, "uncertainty": std}))
             steps.append({"effects": [first.effect, best.effect], "heldout_gap": pair.heldout_gap_after,
                           "heldout_balanced_gap": pair.decision_after})
@@ -1240,6 +1246,16 @@ def nested_tie_break(ev: Evaluator, effects: Mapping[str, Effect], best: EffectF
             "on_top_balanced_gap": fit.decision_after, "threshold_db": threshold}
 
 
+def _fit_alone(ev: Evaluator, effect: Effect, fit_runs, held_runs, max_evaluations, base) -> tuple[Effect, EffectFit]:
+    """``effect`` prepared on the fitted runs and fitted alone, its wall time in the fit."""
+    started = time.perf_counter()
+    effect = effect.prepared(ev, fit_runs)
+    fit = fit_effect(ev, effect, fit_runs, held_runs, max_evaluations=max_evaluations, base=base)
+    if effect.name == "rail_roughness" and not ev.has_vehicle_sensor:
+        fit = replace(fit, note="; ".join(n for n in (fit.note, ROUGHNESS_WITHOUT_VEHICLE_SENSOR) if n))
+    return effect, replace(fit, wall_s=time.perf_counter() - started)
+
+
 def _none_first(fits: Sequence[EffectFit]) -> list[EffectFit]:
     """The fits with ``none`` first, the others by their decision's held-out gap."""
     none = next(f for f in fits if f.effect == "none")
@@ -1281,14 +1297,10 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
                       heldout_by_sensor_after=dict(base["by_sensor"]))]
     prepared = {NONE.name: NONE}
     for e in effects:
-        started = time.perf_counter()
-        e = e.prepared(ev, fit_runs)
+        e, fit = ev.journaled(f"effect {e.name}",
+                              lambda e=e: _fit_alone(ev, e, fit_runs, held_runs, max_evaluations, base))
         prepared[e.name] = e
-        fit = fit_effect(ev, e, fit_runs, held_runs, max_evaluations=max_evaluations, base=base)
-        if e.name == "rail_roughness" and not ev.has_vehicle_sensor:
-            fit = EffectFit(**{**fit.__dict__, "note": "; ".join(n for n in (fit.note, ROUGHNESS_WITHOUT_VEHICLE_SENSOR)
-                                                                  if n)})
-        fits.append(replace(fit, wall_s=time.perf_counter() - started))
+        fits.append(fit)
         if progress is not None:
             progress.update(1)
     ranked, winner, threshold = decide(fits, base["balanced"], noise)
@@ -1299,7 +1311,8 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
         ranked = [best, rival] + [f for f in ranked if f is not best and f is not rival]
     if winner != "none" or (ambiguous is not None and combine):
         top = ranked[0]
-        std = parameter_uncertainty(ev, prepared[top.effect], top.parameters, fit_runs)
+        std = ev.journaled(f"uncertainty {top.effect}",
+                           lambda: parameter_uncertainty(ev, prepared[top.effect], top.parameters, fit_runs))
         ranked[0] = EffectFit(**{**top.__dict__, "uncertainty": std})
     combination = (forward_selection(ev, ranked, prepared, fit_runs, held_runs, threshold, noise,
                                      max_evaluations=max_evaluations, candidates=candidates)
@@ -1307,8 +1320,9 @@ def rank_effects(ev: Evaluator, effects: Sequence[Effect] = CATALOGUE, *,
     if ambiguous is not None and combine:
         tie_break = None
         if len(combination.effects) < 2:
-            tie_break = nested_tie_break(ev, prepared, ranked[0], ranked[1], fit_runs, held_runs, noise,
-                                         max_evaluations=max_evaluations)
+            tie_break = ev.journaled(f"tie break {ranked[0].effect} on top of {ranked[1].effect}",
+                                     lambda: nested_tie_break(ev, prepared, ranked[0], ranked[1], fit_runs,
+                                                              held_runs, noise, max_evaluations=max_evaluations))
         if len(combination.effects) == 2:
             winner = ranked[0].effect                  # accepted as a pair across the two stages
         elif tie_break is not None:

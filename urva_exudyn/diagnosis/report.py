@@ -32,6 +32,7 @@ from .effects import CATALOGUE, EFFECTS
 from .model import NONE, OnTop
 from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, range_end_note, rank_effects, stage_ambiguity
 from .gap import DEFAULT_BANDS_HZ, GapMap, gap_map, plot_gap_map
+from .journal import Journal, fingerprint, journal_folder
 
 __all__ = ["Diagnosis", "diagnose", "verdict_text", "write_diagnosis", "plot_overlay", "markdown_report",
            "NO_VEHICLE_SENSOR", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "confused_with", "undetermined"]
@@ -123,8 +124,12 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
              band_hz: tuple[float, float] = DEFAULT_BAND_HZ, bands_hz: tuple[float, float] = DEFAULT_BANDS_HZ,
              max_evaluations: int | None = DEFAULT_MAX_EVALUATIONS, plots: bool = True, progress: bool = False,
              scheduler: str | None = None, workers: int | None = None, whole_record: bool = True,
-             combine: bool = True, candidates: int | None = COMBINE_CANDIDATES) -> Diagnosis:
+             combine: bool = True, candidates: int | None = COMBINE_CANDIDATES, resume: bool = True) -> Diagnosis:
     """Diagnose the gap between a measurement and the model (module docstring).
+
+    With ``out``, the costly steps are kept in a journal beside it (``.<out name>.journal``) until the
+    diagnosis is written: run again on the same measurement, scenario and options after an
+    interruption, it goes on from the first step not finished (:mod:`urva_exudyn.diagnosis.journal`).
 
     Parameters
     ----------
@@ -156,6 +161,8 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
         Try a second effect on top of the first (forward selection).
     candidates : int, optional
         Runners-up tried on top of the winner (None: all).
+    resume : bool
+        Read back the steps an interrupted diagnosis into the same ``out`` left (False: start anew).
 
     Returns
     -------
@@ -174,14 +181,19 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
         scenario = load_scenario(scenario)
     if not isinstance(measurement, Measurement):
         measurement = read_measurement(measurement, base_conditions=scenario.conditions)
+    chosen = tuple(CATALOGUE if effects is None else (EFFECTS[e] if isinstance(e, str) else e for e in effects))
     ev = Evaluator(measurement, scenario, band_hz=band_hz, bands_hz=bands_hz, scheduler=scheduler,
                    workers=workers, whole_record=whole_record)
+    if out is not None:
+        from .. import __version__
+        key = fingerprint(__version__, measurement.runs, scenario, chosen,
+                          (band_hz, bands_hz, max_evaluations, whole_record, combine, candidates))
+        ev.journal = Journal(journal_folder(out), key, resume=resume)
     t_base = time.perf_counter() - started
     all_runs = tuple(range(len(ev.runs)))
     base_gaps = ev.gaps(NONE, {}, all_runs)
     where = gap_map(base_gaps, ground_distance_m=ev.ground_distance_m())
     bar = None
-    chosen = tuple(CATALOGUE if effects is None else (EFFECTS[e] if isinstance(e, str) else e for e in effects))
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(chosen), desc="effects", unit="effect", leave=False)
@@ -198,11 +210,12 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
         if bar is not None:
             bar.close()
     timing = {"wall_s": time.perf_counter() - started, "base_and_alignment_s": t_base,
-              "passbys": ev.passby_count, "evaluations": ev.evaluations}
+              "passbys": ev.passby_count, "evaluations": ev.evaluations, "resumed_steps": ev.journal.resumed}
     result = Diagnosis(where=where, ranking=ranking, after=after, runs=tuple(r.name for r in ev.runs),
                        timing=timing, evaluator=ev)
     if out is not None:
         write_diagnosis(result, out, plots=plots)
+        ev.journal.remove()
     return result
 
 

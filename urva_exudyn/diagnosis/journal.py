@@ -1,0 +1,205 @@
+"""The journal of a diagnosis: its costly steps kept on disk, so that an interrupted one resumes.
+
+A diagnosis of a campaign of 3.4 s records takes some 6-30 minutes on two cores.  With an output
+folder, :func:`urva_exudyn.diagnosis.report.diagnose` keeps the result of each costly step (each
+effect's start search and fit, the winner's Jacobian, each fit of the forward selection, the tie
+break) in a journal beside the output folder, ``.<out name>.journal`` in its parent.  Run again on
+the same measurement, scenario and options after an interruption (Ctrl-C, a lost session), it reads
+the finished steps back instead of computing them, and goes on from the first one missing.  The
+journal is removed once the diagnosis is written.
+
+How it stays the same diagnosis:
+
+- the journal is keyed by a fingerprint of the package version, the measurement (every run's name,
+  conditions, sensors, time axis and signals), the scenario and the diagnosis's options; another
+  fingerprint starts it anew;
+- the steps come in the same order on every run (the diagnosis is deterministic), so step i of the
+  resumed run is step i of the journal, and its label must match too; from the first mismatch on,
+  the journal is discarded and the steps are computed;
+- with each step the evaluator's alignment anchors are kept and restored
+  (:meth:`~urva_exudyn.diagnosis.evaluator.Evaluator.set_anchor`): a fit can move them, and later
+  steps align near them.
+
+What a resumed run does not restore: the record caches (a later step that needs a record of an
+earlier one simulates it again, with the same result) and the timing of the steps read back (the
+report's wall time is that of the resumed run; each effect's own wall time is the one it took).
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import pickle
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["Journal", "NO_JOURNAL", "fingerprint", "journal_folder"]
+
+#: the journal's file layout; another version is started anew
+JOURNAL_VERSION = 1
+FINGERPRINT_FILE = "fingerprint.txt"
+
+
+def journal_folder(out: str | Path) -> Path:
+    """The journal of a diagnosis written to ``out``: ``.<out name>.journal`` beside it.
+
+    Parameters
+    ----------
+    out : path
+        The diagnosis's output folder.
+
+    Returns
+    -------
+    pathlib.Path
+        The journal's folder.
+    """
+    out = Path(out)
+    return out.resolve().parent / f".{out.name}.journal"
+
+
+def _feed(h, value: Any) -> None:
+    """Feed ``value`` into the hash ``h`` by its content (not by pickle: sets and the process's
+    hash seed would change the bytes between runs)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        h.update(f"<{type(value).__qualname__}".encode())
+        for f in dataclasses.fields(value):
+            h.update(f.name.encode())
+            _feed(h, getattr(value, f.name))
+    elif isinstance(value, np.ndarray):
+        h.update(f"<array {value.dtype.str} {value.shape}".encode())
+        h.update(np.ascontiguousarray(value).tobytes())
+    elif isinstance(value, dict) or hasattr(value, "items") and hasattr(value, "keys"):
+        h.update(b"<map")
+        for key in sorted(value.keys(), key=repr):
+            _feed(h, key)
+            _feed(h, value[key])
+    elif isinstance(value, (set, frozenset)):
+        h.update(b"<set")
+        for item in sorted(value, key=repr):
+            _feed(h, item)
+    elif isinstance(value, (list, tuple)):
+        h.update(f"<seq {len(value)}".encode())
+        for item in value:
+            _feed(h, item)
+    else:
+        h.update(f"<{type(value).__qualname__} {value!r}".encode())
+    h.update(b">")
+
+
+def fingerprint(*parts: Any) -> str:
+    """A content hash of ``parts`` (dataclasses, arrays, mappings, sequences, numbers, strings, paths).
+
+    Parameters
+    ----------
+    *parts
+        What the journal's results depend on.
+
+    Returns
+    -------
+    str
+        The SHA-256 hex digest.
+    """
+    h = hashlib.sha256(f"urva-exudyn journal {JOURNAL_VERSION}".encode())
+    for part in parts:
+        _feed(h, part)
+    return h.hexdigest()
+
+
+class Journal:
+    """The finished steps of one diagnosis, on disk (module docstring).
+
+    Parameters
+    ----------
+    folder : path or None
+        The journal's folder (None: keep nothing, compute every step).
+    key : str
+        The fingerprint of what the steps depend on (:func:`fingerprint`).
+    resume : bool
+        Read back the steps a former run with the same fingerprint left (False: start anew).
+    """
+
+    def __init__(self, folder: str | Path | None, key: str = "", *, resume: bool = True):
+        self.folder = None if folder is None else Path(folder)
+        self._next = 0
+        self._kept = 0
+        #: steps read back instead of computed
+        self.resumed = 0
+        if self.folder is None:
+            self.found = 0
+            return
+        found = self.folder / FINGERPRINT_FILE
+        if resume and found.is_file() and found.read_text().strip() == key:
+            while (self.folder / self._name(self._kept)).is_file():
+                self._kept += 1
+        else:
+            shutil.rmtree(self.folder, ignore_errors=True)
+            self.folder.mkdir(parents=True)
+            found.write_text(key + "\n")
+        #: steps found in the journal when it was opened
+        self.found = self._kept
+
+    @staticmethod
+    def _name(i: int) -> str:
+        return f"step_{i:04d}.pkl"
+
+    def step(self, label: str, compute: Callable[[], Any], ev) -> Any:
+        """The result of the next step: read back when the journal holds it under ``label``, else
+        ``compute()``, kept with the evaluator's anchors.
+
+        Parameters
+        ----------
+        label : str
+            What the step is (e.g. ``"fit wheel_flat"``): must match the journal's step at this place.
+        compute : callable
+            ``compute() -> result`` (picklable).
+        ev : Evaluator
+            Its anchors are kept with the result, and restored when it is read back.
+
+        Returns
+        -------
+        object
+            The step's result.
+        """
+        if self.folder is None:
+            return compute()
+        i, self._next = self._next, self._next + 1
+        if i < self._kept:
+            with open(self.folder / self._name(i), "rb") as f:
+                kept_label, result, anchors = pickle.load(f)
+            if kept_label == label:
+                ev.restore_anchors(anchors)
+                self.resumed += 1
+                return result
+            self._discard_from(i)
+        result = compute()
+        self._write(i, (label, result, ev.anchors()))
+        return result
+
+    def _discard_from(self, i: int) -> None:
+        for j in range(i, self._kept):
+            (self.folder / self._name(j)).unlink(missing_ok=True)
+        self._kept = i
+
+    def _write(self, i: int, entry) -> None:
+        fd, tmp = tempfile.mkstemp(prefix=".step-", dir=self.folder)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                pickle.dump(entry, f, protocol=pickle.HIGHEST_PROTOCOL)
+            os.replace(tmp, self.folder / self._name(i))
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self._kept = i + 1
+
+    def remove(self) -> None:
+        """Delete the journal (the diagnosis is written)."""
+        if self.folder is not None:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+
+#: the journal that keeps nothing (a diagnosis without an output folder)
+NO_JOURNAL = Journal(None)
