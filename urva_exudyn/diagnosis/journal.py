@@ -57,8 +57,8 @@ def journal_folder(out: str | Path) -> Path:
     pathlib.Path
         The journal's folder.
     """
-    out = Path(out)
-    return out.resolve().parent / f".{out.name}.journal"
+    out = Path(out).resolve()
+    return out.parent / f".{out.name}.journal"
 
 
 def _feed(h, value: Any) -> None:
