@@ -46,6 +46,11 @@ def test_a_journal_reads_back_its_steps_with_their_anchors_and_discards_from_a_c
     assert again.step("other", step(20), ev) == 20                                    # changed: computed ...
     assert again.step("three", step(30), ev) == 30                                    # ... and all after it
     assert calls == [1, 2, 3, 20, 30] and again.resumed == 1
+    (tmp_path / "j" / "step_0001.pkl").write_bytes(b"not a pickle")                   # unreadable: computed
+    ev = _Anchored()
+    third = Journal(tmp_path / "j", "key")
+    assert [third.step(label, step(v), ev) for label, v in (("one", 0), ("other", 0), ("three", 40))] == [1, 0, 40]
+    assert calls[-2:] == [0, 40]
     assert Journal(tmp_path / "j", "another key").found == 0                          # other inputs: anew
     assert Journal(tmp_path / "j", "another key", resume=False).found == 0
 

@@ -168,16 +168,24 @@ class Journal:
             return compute()
         i, self._next = self._next, self._next + 1
         if i < self._kept:
-            with open(self.folder / self._name(i), "rb") as f:
-                kept_label, result, anchors = pickle.load(f)
-            if kept_label == label:
-                ev.restore_anchors(anchors)
+            kept = self._read(i)
+            if kept is not None and kept[0] == label:
+                ev.restore_anchors(kept[2])
                 self.resumed += 1
-                return result
+                return kept[1]
             self._discard_from(i)
         result = compute()
         self._write(i, (label, result, ev.anchors()))
         return result
+
+    def _read(self, i: int):
+        """Step ``i``'s (label, result, anchors), or None when it cannot be read back (written by other
+        code of the same version: a class that changed since)."""
+        try:
+            with open(self.folder / self._name(i), "rb") as f:
+                return pickle.load(f)
+        except Exception:                # noqa: BLE001 - any unreadable step is computed again
+            return None
 
     def _discard_from(self, i: int) -> None:
         for j in range(i, self._kept):
