@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -62,6 +64,17 @@ def test_a_fingerprint_follows_the_content_not_the_object():
     assert fingerprint(a) != fingerprint({**a, "x": np.arange(3.0) + 1e-12})
     assert fingerprint(a, 1) != fingerprint(a, 1.0)
 
+    @dataclass
+    class Read:
+        folder: Path
+        source: str
+        data: np.ndarray
+        line: int = field(default=0, compare=False)
+
+    data = np.arange(4.0)
+    assert fingerprint(Read(Path("m"), "m/a.toml", data, 3)) == fingerprint(Read(Path("/x/m"), "a.toml", data, 9))
+    assert fingerprint(Read(Path("m"), "", data)) != fingerprint(Read(Path("m"), "", data[::-1]))
+
 
 class _Stop(Exception):
     pass
@@ -92,7 +105,8 @@ def test_an_interrupted_diagnosis_resumes_and_gives_the_same_diagnosis(tmp_path,
 
     fitted.clear()
     monkeypatch.setattr(fitting, "fit_effect", lambda *a, **k: (fitted.append(a[1].name), former(*a, **k))[1])
-    resumed = diagnose(tmp_path / "case" / "measurement", scenario, out=tmp_path / "d", **options)
+    # read through another path: the same data, so the same journal
+    resumed = diagnose(tmp_path / "case" / "sealed" / ".." / "measurement", scenario, out=tmp_path / "d", **options)
     assert "soil_damping" not in fitted and "sleeper_coupling" in fitted       # the first fit read back
     assert resumed.timing["resumed_steps"] >= 1
     assert not journal_folder(tmp_path / "d").exists()

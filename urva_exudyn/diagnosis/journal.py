@@ -10,9 +10,12 @@ journal is removed once the diagnosis is written.
 
 How it stays the same diagnosis:
 
-- the journal is keyed by a fingerprint of the package version, the measurement (every run's name,
-  conditions, sensors, time axis and signals), the scenario and the diagnosis's options; another
-  fingerprint starts it anew;
+- the journal is keyed by a fingerprint of the code (the package's own source files, and the versions
+  of numpy, scipy and Exudyn), the measurement (every run's name, conditions, sensors, time axis and
+  signals), the scenario and the diagnosis's options; another fingerprint starts it anew.  Where the
+  inputs were read from is left out (the fields ``folder`` and ``source``, and those a dataclass
+  leaves out of its comparisons, such as a sensor's line in its file): the same data read through
+  another path resume;
 - the steps come in the same order on every run (the diagnosis is deterministic), so step i of the
   resumed run is step i of the journal, and its label must match too; from the first mismatch on,
   the journal is discarded and the steps are computed;
@@ -21,8 +24,11 @@ How it stays the same diagnosis:
   steps align near them.
 
 What a resumed run does not restore: the record caches (a later step that needs a record of an
-earlier one simulates it again, with the same result) and the timing of the steps read back (the
-report's wall time is that of the resumed run; each effect's own wall time is the one it took).
+earlier one simulates it again) and the timing of the steps read back (the report's wall time, pass-by
+and evaluation counts are those of the resumed run; each effect's own wall time is the one it took).
+Records are cached under parameter values rounded to 6 significant digits, so a record simulated
+again may be at a value a few ulp from the cached one: the winner's standard deviations can then
+differ from an uninterrupted run's in their trailing digits.
 """
 from __future__ import annotations
 
@@ -37,7 +43,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["Journal", "NO_JOURNAL", "fingerprint", "journal_folder"]
+__all__ = ["Journal", "NO_JOURNAL", "code_version", "fingerprint", "journal_folder"]
 
 #: the journal's file layout; another version is started anew
 JOURNAL_VERSION = 1
@@ -61,14 +67,19 @@ def journal_folder(out: str | Path) -> Path:
     return out.parent / f".{out.name}.journal"
 
 
+#: dataclass fields that say where an input was read from, not what it holds (left out of fingerprints)
+PROVENANCE_FIELDS = frozenset({"folder", "source"})
+
+
 def _feed(h, value: Any) -> None:
     """Feed ``value`` into the hash ``h`` by its content (not by pickle: sets and the process's
     hash seed would change the bytes between runs)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         h.update(f"<{type(value).__qualname__}".encode())
         for f in dataclasses.fields(value):
-            h.update(f.name.encode())
-            _feed(h, getattr(value, f.name))
+            if f.compare and f.name not in PROVENANCE_FIELDS:
+                h.update(f.name.encode())
+                _feed(h, getattr(value, f.name))
     elif isinstance(value, np.ndarray):
         h.update(f"<array {value.dtype.str} {value.shape}".encode())
         h.update(np.ascontiguousarray(value).tobytes())
@@ -90,8 +101,33 @@ def _feed(h, value: Any) -> None:
     h.update(b">")
 
 
+def code_version() -> tuple:
+    """What the results depend on besides the inputs: a hash of the package's own source files
+    (a development install changes without a new version number) and the versions of numpy,
+    scipy and Exudyn.
+
+    Returns
+    -------
+    tuple
+        (source hash, numpy, scipy, exudyn versions).
+    """
+    import scipy
+    package = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        h.update(path.relative_to(package).as_posix().encode())
+        h.update(path.read_bytes())
+    try:
+        import exudyn
+        exu = getattr(exudyn, "__version__", None) or exudyn.GetVersionString()
+    except Exception:                    # noqa: BLE001 - no Exudyn: the soil-only paths still run
+        exu = None
+    return h.hexdigest(), np.__version__, scipy.__version__, exu
+
+
 def fingerprint(*parts: Any) -> str:
-    """A content hash of ``parts`` (dataclasses, arrays, mappings, sequences, numbers, strings, paths).
+    """A content hash of ``parts`` (dataclasses, arrays, mappings, sequences, numbers, strings, paths);
+    dataclass fields of :data:`PROVENANCE_FIELDS` and those with ``compare=False`` are left out.
 
     Parameters
     ----------

@@ -32,7 +32,7 @@ from .effects import CATALOGUE, EFFECTS
 from .model import NONE, OnTop
 from .fit import ROUGHNESS_WITHOUT_VEHICLE_SENSOR, COMBINE_CANDIDATES, DEFAULT_MAX_EVALUATIONS, Evaluator, Ranking, range_end_note, rank_effects, stage_ambiguity
 from .gap import DEFAULT_BANDS_HZ, GapMap, gap_map, plot_gap_map
-from .journal import Journal, fingerprint, journal_folder
+from .journal import Journal, code_version, fingerprint, journal_folder
 
 __all__ = ["Diagnosis", "diagnose", "verdict_text", "write_diagnosis", "plot_overlay", "markdown_report",
            "NO_VEHICLE_SENSOR", "ROUGHNESS_WITHOUT_VEHICLE_SENSOR", "confused_with", "undetermined"]
@@ -185,8 +185,7 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
     ev = Evaluator(measurement, scenario, band_hz=band_hz, bands_hz=bands_hz, scheduler=scheduler,
                    workers=workers, whole_record=whole_record)
     if out is not None:
-        from .. import __version__
-        key = fingerprint(__version__, measurement.runs, scenario, chosen,
+        key = fingerprint(code_version(), measurement.runs, scenario, chosen,
                           (band_hz, bands_hz, max_evaluations, whole_record, combine, candidates))
         ev.journal = Journal(journal_folder(out), key, resume=resume)
     t_base = time.perf_counter() - started
