@@ -21,6 +21,7 @@ report says which effects it cannot tell apart without a vehicle sensor
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -188,6 +189,8 @@ def diagnose(measurement, scenario=None, *, out: str | Path | None = None, effec
         key = fingerprint(code_version(), measurement.runs, scenario, chosen,
                           (band_hz, bands_hz, max_evaluations, whole_record, combine, candidates))
         ev.journal = Journal(journal_folder(out), key, resume=resume)
+        if progress and ev.journal.found:
+            print(f"resuming: {ev.journal.found} finished steps in {ev.journal.folder}", file=sys.stderr)
     t_base = time.perf_counter() - started
     all_runs = tuple(range(len(ev.runs)))
     base_gaps = ev.gaps(NONE, {}, all_runs)
