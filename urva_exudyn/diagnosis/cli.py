@@ -1,8 +1,6 @@
 """``urva diagnose`` and ``urva blind-trial`` (the lead wires :func:`register` into ``urva_exudyn.cli``)."""
 from __future__ import annotations
 
-import sys
-
 from ..errors import InputError
 
 __all__ = ["register"]
@@ -77,9 +75,6 @@ def _run_diagnose(args) -> None:
                  combine=not args.no_combine, resume=not args.no_resume)
     if not args.quiet:
         from .report import verdict_text
-        if d.timing.get("resumed_steps"):
-            print(f"urva diagnose: resumed: {d.timing['resumed_steps']} steps read back from the journal of an "
-                  "interrupted run", file=sys.stderr)
         print(verdict_text(d))
 
 
