@@ -22,7 +22,12 @@ below 0.6 (the targets for the full trial).
 ``--keep DIR`` keeps each campaign in its own folder with its score
 (``scored.json``); the same command run again reads back the campaigns
 already scored there and makes only the others, so a trial that was cut off
-resumes (with the same options: a score made with others is refused).
+resumes (with the same options: a score made with others is refused).  A
+campaign cut off in its diagnosis is made again in its folder, and its
+diagnosis reads back the steps its journal kept
+(:mod:`urva_exudyn.diagnosis.journal`); its row then says how many, its wall
+time is the resumed run's, and where the winner's Jacobian was read back its
+independent-cells standard deviations are missing ("-").
 
     python benchmarks/bench_blind_trial.py [--effects E ...] [--per-effect 2] [--seed 5]
         [--mode model_form_error|inverse] [--no-realistic] [--catalogue E ...] [--save DIR] [--keep DIR]
@@ -83,14 +88,16 @@ def _distances(case) -> str:
 
 #: a kept campaign's score (``--keep``): a trial run again reads it back instead of diagnosing anew
 SCORED = "scored.json"
+#: the one case of a kept campaign's folder (``blind_trial`` names its cases so)
+CASE = "case_00"
 
 
 def _campaign(scenario, args, effect: str, seed: int, kept: Path | None):
     """Make, diagnose and score one campaign; with ``kept``, in that folder, then its score written there."""
     started = time.perf_counter()
     FORMER.clear()
-    if kept is not None and kept.exists():
-        shutil.rmtree(kept)                      # a campaign cut off before its score: made anew
+    if kept is not None and kept.exists() and not (kept / CASE / ".diagnosis.journal").is_dir():
+        shutil.rmtree(kept)                      # cut off before its diagnosis kept a step: made anew
     with tempfile.TemporaryDirectory() as tmp:
         result = blind_trial(scenario, kept or tmp, effects=[effect], seed=seed, mode=args.mode,
                              realistic=not args.no_realistic,
@@ -103,12 +110,16 @@ def _campaign(scenario, args, effect: str, seed: int, kept: Path | None):
         truth = [float(case.truth_parameters.get(n, math.nan)) for n in FORMER[0][2]["names"]]
         np.savez(Path(args.save) / f"{effect}_seed{seed}.npz", truth=truth, **FORMER[0][2])
     wall = time.perf_counter() - started
+    resumed = 0
     if kept is not None:
+        timing = json.loads((kept / CASE / "diagnosis" / "diagnosis.json").read_text())["timing"]
+        resumed = int(timing.get("resumed_steps", 0))
         partial = kept / (SCORED + ".partial")
         partial.write_text(json.dumps({"options": _options(args), "case": case.__dict__, "former_std": former,
-                                       "wall_s": wall}, indent=1, default=lambda value: value.item()))
+                                       "wall_s": wall, "resumed_steps": resumed}, indent=1,
+                                      default=lambda value: value.item()))
         partial.replace(kept / SCORED)
-    return case, former, wall
+    return case, former, wall, resumed
 
 
 def _options(args) -> dict:
@@ -117,7 +128,7 @@ def _options(args) -> dict:
 
 
 def _read_scored(kept: Path, args):
-    """A kept campaign's score (:func:`_campaign`): (case, former std, wall s).
+    """A kept campaign's score (:func:`_campaign`): (case, former std, wall s, diagnosis steps read back).
 
     Raises SystemExit when it was made with other options than ``args``'s."""
     data = json.loads((kept / SCORED).read_text())
@@ -125,7 +136,7 @@ def _read_scored(kept: Path, args):
         raise SystemExit(f"{kept / SCORED} was made with {data.get('options')}, not {_options(args)}: "
                          "use another --keep folder, or the same options")
     case = CaseResult(**{**data["case"], "combination": tuple(data["case"]["combination"])})
-    return case, data["former_std"], data["wall_s"]
+    return case, data["former_std"], data["wall_s"], data.get("resumed_steps", 0)
 
 
 def main() -> int:
@@ -156,15 +167,16 @@ def main() -> int:
             kept = Path(args.keep) / f"{effect}_seed{seed}" if args.keep else None
             resumed = kept is not None and (kept / SCORED).is_file()
             if resumed:
-                case, former, wall = _read_scored(kept, args)
+                case, former, wall, steps = _read_scored(kept, args)
             else:
-                case, former, wall = _campaign(scenario, args, effect, seed, kept)
+                case, former, wall, steps = _campaign(scenario, args, effect, seed, kept)
             cases.append(case)
             former_cases.append(dataclasses.replace(case, parameters_std=former))
             print(f"| {effect} | {case.diagnosed} | {' + '.join(case.combination) or '-'} | "
                   f"{case.heldout_gap_before:.2f} | {case.heldout_gap_after:.2f} | {case.heldout_reduction:.2f} | "
                   f"{_distances(case)} ({_distances(former_cases[-1])}) | "
-                  f"{wall:.0f}{' (read back)' if resumed else ''} |", flush=True)
+                  f"{wall:.0f}{' (read back)' if resumed else ''}"
+                  f"{f' (resumed: {steps} diagnosis step(s) read back)' if steps else ''} |", flush=True)
     fitting.parameter_uncertainty = _calibrated
     trial = TrialResult(tuple(cases), tuple(args.effects), {})
     inside, total = trial.coverage
