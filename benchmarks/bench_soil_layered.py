@@ -138,28 +138,8 @@ def chunked_kernel(soil, frequency_hz, repeat: int) -> None:
     print(f"\n(c) tables of {frequency_hz.size} frequencies up to 16 m (Bessel matrices made beforehand), "
           f"the kernel in chunks of {layered_green.KERNEL_CHUNK_VALUES} values or in one pass per block; "
           f"median of {repeat}")
-    print("| profile | chunked (s) | one pass (s) | ratio | largest relative difference |")
-    print("| --- | ---: | ---: | ---: | ---: |")
-    chunk = layered_green.KERNEL_CHUNK_VALUES
-    for thickness, c_s in ((1.5, 100.0), (0.5, 65.0)):
-        profile = one_layer_profile(soil, thickness, c_s, 15.0)
-        layered_green.LayeredGreen(profile).prepare(frequency_hz, 16.0)        # the Bessel matrices
-        times, values = {}, {}
-        for label, size in (("chunked", chunk), ("one pass", 2**40)):
-            layered_green.KERNEL_CHUNK_VALUES = size
-            spent = []
-            for _ in range(repeat):
-                layered_green.TABLES.clear()
-                green = layered_green.LayeredGreen(profile)
-                start = time.perf_counter()
-                green.prepare(frequency_hz, 16.0)
-                spent.append(time.perf_counter() - start)
-            times[label] = float(np.median(spent))
-            values[label] = green.point(np.array([0.5, 4.0, 15.0])[:, None], frequency_hz[None, :])
-        layered_green.KERNEL_CHUNK_VALUES = chunk
-        difference = np.abs(values["chunked"] - values["one pass"]).max() / np.abs(values["one pass"]).max()
-        print(f"| {thickness} m at {c_s:.0f} m/s over Haeren | {times['chunked']:.2f} | {times['one pass']:.2f} | "
-              f"{times['one pass'] / times['chunked']:.2f} | {difference:.1e} |", flush=True)
+    compare_tables(soil, frequency_hz, repeat, "KERNEL_CHUNK_VALUES",
+                   (("chunked", layered_green.KERNEL_CHUNK_VALUES), ("one pass", 2**40)))
 
 
 def real_transform(soil, frequency_hz, repeat: int) -> None:
@@ -167,15 +147,25 @@ def real_transform(soil, frequency_hz, repeat: int) -> None:
     print(f"\n(d) tables of {frequency_hz.size} frequencies up to 16 m (Bessel matrices made beforehand), "
           f"the real-wavenumber block of the transform as a real product on (re, im) pairs or as numpy's "
           f"real @ complex; median of {repeat}")
-    print("| profile | real pairs (s) | real @ complex (s) | ratio | largest relative difference |")
+    compare_tables(soil, frequency_hz, repeat, "_real_times_complex",
+                   (("real pairs", layered_green._real_times_complex),
+                    ("real @ complex", lambda real, x: real @ x)))
+
+
+def compare_tables(soil, frequency_hz, repeat: int, attribute: str, variants) -> None:
+    """Rows of the tables' wall time (median of ``repeat``, empty table cache) with ``layered_green``'s
+    ``attribute`` set to each of the two ``variants`` ((label, value) pairs, the project's first), the
+    ratio of the second to the first and their largest relative difference, for two profiles."""
+    (first, _), (second, _) = variants
+    print(f"| profile | {first} (s) | {second} (s) | ratio | largest relative difference |")
     print("| --- | ---: | ---: | ---: | ---: |")
-    pairs = layered_green._real_times_complex
+    kept = getattr(layered_green, attribute)
     for thickness, c_s in ((1.5, 100.0), (0.5, 65.0)):
         profile = one_layer_profile(soil, thickness, c_s, 15.0)
         layered_green.LayeredGreen(profile).prepare(frequency_hz, 16.0)        # the Bessel matrices
         times, values = {}, {}
-        for label, product in (("pairs", pairs), ("complex", lambda real, x: real @ x)):
-            layered_green._real_times_complex = product
+        for label, value in variants:
+            setattr(layered_green, attribute, value)
             spent = []
             for _ in range(repeat):
                 layered_green.TABLES.clear()
@@ -185,10 +175,10 @@ def real_transform(soil, frequency_hz, repeat: int) -> None:
                 spent.append(time.perf_counter() - start)
             times[label] = float(np.median(spent))
             values[label] = green.point(np.array([0.5, 4.0, 15.0])[:, None], frequency_hz[None, :])
-        layered_green._real_times_complex = pairs
-        difference = np.abs(values["pairs"] - values["complex"]).max() / np.abs(values["complex"]).max()
-        print(f"| {thickness} m at {c_s:.0f} m/s over Haeren | {times['pairs']:.2f} | {times['complex']:.2f} | "
-              f"{times['complex'] / times['pairs']:.2f} | {difference:.1e} |", flush=True)
+        setattr(layered_green, attribute, kept)
+        difference = np.abs(values[first] - values[second]).max() / np.abs(values[second]).max()
+        print(f"| {thickness} m at {c_s:.0f} m/s over Haeren | {times[first]:.2f} | {times[second]:.2f} | "
+              f"{times[second] / times[first]:.2f} | {difference:.1e} |", flush=True)
 
 
 if __name__ == "__main__":
