@@ -1,6 +1,6 @@
 """The journal of a diagnosis: its costly steps kept on disk, so that an interrupted one resumes.
 
-A diagnosis of a campaign of 3.4 s records takes some 6-30 minutes on two cores.  With an output
+A diagnosis of a campaign of 3.4 s records takes some 5-30 minutes on two cores.  With an output
 folder, :func:`urva_exudyn.diagnosis.report.diagnose` keeps the result of each costly step (each
 effect's start search and fit, the winner's Jacobian, each fit of the forward selection, the tie
 break) in a journal beside the output folder, ``.<out name>.journal`` in its parent.  Run again on
