@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib.metadata
 import os
 import pickle
 import shutil
@@ -118,9 +119,8 @@ def code_version() -> tuple:
         h.update(path.relative_to(package).as_posix().encode())
         h.update(path.read_bytes())
     try:
-        import exudyn
-        exu = getattr(exudyn, "__version__", None) or exudyn.GetVersionString()
-    except Exception:                    # noqa: BLE001 - no Exudyn: the soil-only paths still run
+        exu = importlib.metadata.version("exudyn")       # its metadata: the package is not imported here
+    except importlib.metadata.PackageNotFoundError:
         exu = None
     return h.hexdigest(), np.__version__, scipy.__version__, exu
 
