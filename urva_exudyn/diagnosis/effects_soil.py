@@ -342,8 +342,10 @@ class SoilDamping(SearchedSoilEffect):
     description: str = ("another material damping of the soil: Q(f) = Q0 (f / f0)^n (n = 0 constant Q, "
                         "n = 1 a frequency-independent attenuation)")
     confused_with: str = ("cannot be told apart from soil_layer with the base soil's shear speed and another Q "
-                          "(a layer thicker than the wavelengths that carry the gap), and with two ground "
-                          "sensors a Q0 trades off against n; separated by ground sensors at three or more "
+                          "(a layer thicker than the wavelengths that carry the gap), nor, by some 0.6 dB, from "
+                          "a soil shear speed a few per cent off (in blind trials soils 3.6-4.7 % faster than "
+                          "modelled gave Q0 8.2-8.3 and n 0.23-0.26 on top of the right effect), and with two "
+                          "ground sensors a Q0 trades off against n; separated by ground sensors at three or more "
                           "distances (the slope of level against distance, band by band, gives alpha(f)) and a "
                           "dispersion curve from a surface-wave test")
     refine_evaluations: ClassVar[int] = DAMPING_REFINE_EVALUATIONS
