@@ -341,14 +341,15 @@ def test_the_integer_search_walks_from_a_void_s_far_end_to_the_whole_void(monkey
     monkeypatch.setattr(fit, "scalar_gap", gap)
     void = VoidedSleeper()
     start = void.check({"sleeper_offset": 0, "count": 2})
-    values, reached, left_out = fit._integer_search(None, void, start, gap(start), [0])
+    ev = SimpleNamespace(prefetch_many=lambda effect, points, runs: None)       # no workers
+    values, reached, left_out = fit._integer_search(ev, void, start, gap(start), [0])
     assert (values["sleeper_offset"], values["count"]) == truth and reached == 1.0 and left_out == 0
     # at most INTEGER_ROUNDS moves: one move stops on the way
-    values, reached, _ = fit._integer_search(None, void, start, gap(start), [0], rounds=1)
+    values, reached, _ = fit._integer_search(ev, void, start, gap(start), [0], rounds=1)
     assert (values["sleeper_offset"], values["count"]) == (-1, 3) and reached == 2.0
     # a move that changes nothing measurable is not taken (a further wheel group beyond the record's end)
     monkeypatch.setattr(fit, "scalar_gap", lambda values: 6.0 - 0.5 * fit.INTEGER_MIN_GAIN_DB)
-    values, reached, _ = fit._integer_search(None, void, start, 6.0, [0])
+    values, reached, _ = fit._integer_search(ev, void, start, 6.0, [0])
     assert values == start and reached == 6.0
 
 

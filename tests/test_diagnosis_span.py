@@ -77,3 +77,115 @@ def test_a_soil_effect_s_points_made_in_the_workers_are_the_records_made_here(lo
                                                atol=1e-12 * np.abs(local.signals[name]).max())
     finally:
         there.close()
+
+
+@pytest.mark.slow
+def test_a_pass_by_effect_s_points_batched_in_the_workers_are_the_records_made_here(long_campaign):
+    from urva_exudyn.diagnosis.effects import effect
+    base, m = long_campaign
+    stiffness = effect("track_stiffness")
+    points = [{"pad_factor": p, "ballast_factor": b} for p, b in ((0.7, 1.0), (1.0, 0.8))]
+    here = E.Evaluator(m, base, workers=1)
+    there = E.Evaluator(m, base, workers=2)
+    runs = range(len(m.runs))
+    try:
+        before = there.passby_count
+        there.prefetch_many(stiffness, points, runs)                # four pass-bys in one batch
+        assert there.passby_count - before == len(points) * len(m.runs)
+        there.prefetch_many(stiffness, points, runs)                # made already: nothing new
+        assert there.passby_count - before == len(points) * len(m.runs)
+        for values in points:
+            for i in runs:
+                made, local = stiffness.apply(there.models[i], values), stiffness.apply(here.models[i], values)
+                for name in local.signals:
+                    np.testing.assert_allclose(made.signals[name], local.signals[name], rtol=0,
+                                               atol=1e-9 * np.abs(local.signals[name]).max())
+    finally:
+        there.close()
+
+
+class _Model:
+    """A run's record cache, as the evaluator sees it."""
+
+    def __init__(self):
+        self.records, self.passby_count = {}, 0
+
+    def has_record(self, key):
+        return key in self.records
+
+    def store_record(self, key, record):
+        self.records[key] = record
+
+
+class _FailingPool:
+    """Runs the tasks here; the task at ``fails`` fails, as a pass-by that does not converge does."""
+
+    def __init__(self, fails):
+        self.fails, self.calls = fails, 0
+
+    def run(self, function, tasks, on_done):
+        from urva_exudyn.processes import Outcome
+        self.calls += 1
+        for k, task in enumerate(tasks):
+            on_done(k, Outcome(error="SolverError: no convergence") if k == self.fails else
+                    Outcome(value=function(*task)))
+
+
+def test_a_batch_keeps_what_it_made_and_leaves_a_failed_pass_by_to_its_evaluation():
+    from dataclasses import dataclass
+
+    from urva_exudyn.diagnosis.model import Effect, Parameter
+
+    @dataclass(frozen=True)
+    class Marked(Effect):
+        name: str = "marked"
+        needs_passby: bool = True
+        parameters: tuple = (Parameter("a", 0.0, 10.0, 1.0, "-"),)
+
+        def apply(self, model, values):
+            return ("record", values["a"])
+
+    ev = E.Evaluator.__new__(E.Evaluator)
+    ev.models, ev.workers, ev._client, ev._pool = [_Model(), _Model()], 2, None, _FailingPool(fails=1)
+    effect = Marked()
+    ev.prefetch_many(effect, [{"a": 1.0}, {"a": 2.0}, {"a": 1.0}], [0, 1])
+    made = {(i, v) for i, model in enumerate(ev.models) for v in model.records.values()}
+    assert made == {(0, ("record", 1.0)), (0, ("record", 2.0)), (1, ("record", 2.0))}     # (1, a=1) failed
+    assert [model.passby_count for model in ev.models] == [2, 1] and ev._pool.calls == 1
+    ev.prefetch_many(effect, [{"a": 1.0}, {"a": 2.0}], [0, 1])      # one left: its evaluation makes it
+    assert [model.passby_count for model in ev.models] == [2, 1] and ev._pool.calls == 1
+    ev._pool.fails = None
+    ev.prefetch_many(effect, [{"a": 1.0}, {"a": 3.0}], [0, 1])      # the one left and a new point
+    assert ev.models[1].records[effect.record_key({"a": 1.0})] == ("record", 1.0)
+    assert [model.passby_count for model in ev.models] == [3, 3] and ev._pool.calls == 2
+
+
+def test_the_difference_map_makes_each_jacobian_s_points_at_once_and_scipy_s_iterates_stay():
+    from types import SimpleNamespace
+
+    from scipy.optimize import least_squares
+
+    def residual(u):
+        return np.array([u[0] - 0.3, 2.0 * (u[1] - 0.6), u[0] * u[1] - 0.2])
+
+    plain = least_squares(residual, [0.5, 0.5], bounds=(0.0, 1.0), diff_step=1e-3)
+    batches, calls, left = [], [], [5]
+
+    def fun(u):
+        if left[0] <= 0:
+            raise StopIteration
+        left[0] -= 1
+        calls.append(tuple(u))
+        return residual(u)
+
+    ev = SimpleNamespace(prefetch_many=lambda effect, points, runs: batches.append([p["u"] for p in points]))
+    map_like = E.Evaluator.difference_map(ev, None, lambda u: {"u": tuple(u)}, [0], lambda: left[0])
+    batched = least_squares(residual, [0.5, 0.5], bounds=(0.0, 1.0), diff_step=1e-3,
+                            workers=E.Evaluator.difference_map(ev, None, lambda u: {"u": tuple(u)}, [0]))
+    np.testing.assert_array_equal(batched.x, plain.x)              # the same iterates, to the last digit
+    assert batched.nfev == plain.nfev and len(batches) == plain.njev and all(len(b) == 2 for b in batches)
+    batches.clear()
+    with pytest.raises(StopIteration):                  # a budget of 5: f0, J (2 points), f1, one point of J
+        least_squares(fun, [0.5, 0.5], bounds=(0.0, 1.0), diff_step=1e-3, workers=map_like)
+    assert [len(b) for b in batches] == [2, 1]                      # no point made beyond the budget
+    assert [p for b in batches for p in b] == calls[1:3] + calls[4:]  # the points scipy then evaluates

@@ -150,7 +150,7 @@ def test_parameter_uncertainty_calls_the_calibrated_std_on_the_fit_s_jacobian():
         u = np.array([p.to_unit(values[p.name]) for p in params])
         return [_run_gap(f"r{i}", ["a", "b", "c"], base[i] + np.tensordot(u, sens[i], 1), weights[i]) for i in runs]
 
-    ev = SimpleNamespace(gaps=gaps, prefetch_points=lambda effect, points, runs: None)    # no workers
+    ev = SimpleNamespace(gaps=gaps, prefetch_many=lambda effect, points, runs: None)    # no workers
     effect = SimpleNamespace(parameters=params, own_uncertainty=lambda values: None)
     values = {"level": 2e-8, "slope": 2.7}
     std = parameter_uncertainty(ev, effect, values, [0, 1])

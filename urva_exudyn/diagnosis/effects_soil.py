@@ -140,11 +140,14 @@ def searched_start(ev, effect, fit_runs, points, evaluations: int) -> dict:
     best = [scored[0][0], dict(scored[0][2])]
     left = [evaluations]
 
+    def values_of(u):
+        return {p.name: p.from_unit(x) for p, x in zip(effect.parameters, u)}
+
     def fun(u):
         if left[0] <= 0:
             raise StopIteration
         left[0] -= 1
-        v = {p.name: p.from_unit(x) for p, x in zip(effect.parameters, u)}
+        v = values_of(u)
         gaps = ev.gaps(effect, v, fit_runs)
         if scalar_gap(gaps) < best[0]:
             best[:] = [scalar_gap(gaps), v]
@@ -153,7 +156,8 @@ def searched_start(ev, effect, fit_runs, points, evaluations: int) -> dict:
     u0 = [min(0.999, max(0.001, p.to_unit(best[1][p.name]))) for p in effect.parameters]
     try:
         least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=DIFF_STEP, method="trf", x_scale=1.0,
-                      xtol=1e-3, ftol=1e-3, gtol=1e-6)
+                      xtol=1e-3, ftol=1e-3, gtol=1e-6,
+                      workers=ev.difference_map(effect, values_of, fit_runs, lambda: left[0]))
     except StopIteration:
         pass
     return dict(best[1])

@@ -267,10 +267,39 @@ class Evaluator:
             self._pool = ProcessPool(self.workers)
         return self._pool.map(function, tasks)
 
+    def _map_kept(self, function, tasks: list[tuple]) -> list:
+        """:meth:`_map`, with None in place of a task that failed (not raised: a batch made ahead of
+        its evaluations meets the error again where the record is made alone)."""
+        if self._client is not None:
+            futures = [self._client.submit(function, *task, pure=False) for task in tasks]
+            self._client.gather(futures, errors="skip")
+            return [f.result() if f.status == "finished" else None for f in futures]
+        if self._pool is None:
+            from ..processes import ProcessPool
+            self._pool = ProcessPool(self.workers)
+        out = [None] * len(tasks)
+
+        def keep(index, outcome):
+            if outcome.ok:
+                out[index] = outcome.value
+
+        self._pool.run(function, tasks, keep)
+        return out
+
     def _simulate_base(self, runs) -> None:
         runs = [i for i in runs if not self.models[i].has_passby(("none",))]
         for i, pb in zip(runs, self._map(base_passby_job, [(self.models[i],) for i in runs])):
             self.models[i].store_passby(("none",), pb)
+
+    def _missing(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int]) -> dict:
+        """Record key -> (values, the runs without that record), for each distinct point."""
+        todo = {}
+        for values in points:
+            key = effect.record_key(values)
+            missing = tuple(i for i in dict.fromkeys(runs) if not self.models[i].has_record(key))
+            if missing and key not in todo:
+                todo[key] = (dict(values), missing)
+        return todo
 
     def prefetch(self, effect: Effect, values: Mapping[str, float], runs: Sequence[int]) -> None:
         """Simulate the missing pass-bys of a pass-by effect for several runs at once (worker processes
@@ -287,18 +316,83 @@ class Evaluator:
         """
         if not effect.needs_passby or (self.workers < 2 and self._client is None):
             return
-        key = effect.record_key(values)
-        todo = [i for i in dict.fromkeys(runs) if not self.models[i].has_record(key)]
+        todo = self._passby_tasks(effect, [values], runs)
         if len(todo) < 2 and self._client is None:
             return
-        ensure = getattr(effect, "ensure_inner", None)      # a combination: the first effect's pass-by, once
-        if ensure is not None:
-            for i in todo:
-                ensure(self.models[i])
-        records = [r[0] for r in self._map(records_job, [((self.models[i],), effect, dict(values)) for i in todo])]
-        for i, rec in zip(todo, records):
-            self.models[i].store_record(key, rec)
-            self.models[i].passby_count += 1
+        self._store_passbys(todo, [r[0] for r in self._map(records_job, list(todo.values()))])
+
+    def _passby_tasks(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int]) -> dict:
+        """(record key, run) -> the task of its missing pass-by (``records_job``'s arguments)."""
+        tasks = {}
+        for key, (values, missing) in self._missing(effect, points, runs).items():
+            ensure = getattr(effect, "ensure_inner", None)     # a combination: the first effect's pass-by, once
+            for i in missing:
+                if ensure is not None:
+                    ensure(self.models[i])
+                tasks[key, i] = ((self.models[i],), effect, values)
+        return tasks
+
+    def _store_passbys(self, tasks: Mapping, records: Sequence) -> None:
+        for (key, i), record in zip(tasks, records):
+            if record is not None:
+                self.models[i].store_record(key, record)
+                self.models[i].passby_count += 1
+
+    def prefetch_many(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int]) -> None:
+        """Make the missing records of ``effect`` at several parameter points on ``runs`` at once, ahead of
+        their evaluations (a fit's grid, a finite-difference Jacobian): every missing pass-by in one batch
+        for the workers (or the Dask cluster), so that no worker waits for the slowest run of a point; a
+        soil effect through :meth:`prefetch_points`.  A pass-by that fails here is left to the evaluation,
+        which makes it again and meets the error there; the records are those the evaluations would make.
+
+        Parameters
+        ----------
+        effect : Effect
+            The effect.
+        points : sequence of mapping
+            Parameter values (SI units), one set per point.
+        runs : sequence of int
+            Indices of the runs.
+        """
+        if self.workers < 2 and self._client is None:
+            return
+        if not effect.needs_passby:
+            self.prefetch_points(effect, points, runs)
+            return
+        todo = self._passby_tasks(effect, points, runs)
+        if len(todo) < 2 and self._client is None:
+            return
+        self._store_passbys(todo, [None if r is None else r[0] for r in self._map_kept(records_job, list(todo.values()))])
+
+    def difference_map(self, effect: Effect, values_of, runs: Sequence[int], left=None):
+        """A map-like callable for ``scipy.optimize.least_squares(..., workers=...)``: the points of a
+        finite-difference Jacobian made at once (:meth:`prefetch_many`), then evaluated one by one in
+        their order, as scipy's own ``map`` would.
+
+        Parameters
+        ----------
+        effect : Effect
+            The effect fitted.
+        values_of : callable
+            The refinement's coordinates ``x`` -> parameter values (SI units), as its residual function
+            maps them.
+        runs : sequence of int
+            Indices of the runs the residual function evaluates.
+        left : callable, optional
+            ``left()`` -> evaluations left in the refinement's budget: no more points than that are made.
+
+        Returns
+        -------
+        callable
+            ``map_like(function, xs)`` -> ``[function(x) for x in xs]``.
+        """
+        def map_like(function, xs):
+            xs = list(xs)
+            n = len(xs) if left is None else max(0, min(len(xs), int(left())))
+            self.prefetch_many(effect, [values_of(x) for x in xs[:n]], runs)
+            return [function(x) for x in xs]
+
+        return map_like
 
     def prefetch_points(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int]) -> None:
         """Make the missing records of an effect that reuses the base pass-by (a soil effect) at several
@@ -316,12 +410,7 @@ class Evaluator:
         """
         if effect.needs_passby or (self.workers < 2 and self._client is None):
             return
-        todo = {}
-        for values in points:
-            key = effect.record_key(values)
-            missing = tuple(i for i in dict.fromkeys(runs) if not self.models[i].has_record(key))
-            if missing and key not in todo:
-                todo[key] = (dict(values), missing)
+        todo = self._missing(effect, points, runs)
         if len(todo) < 2 and self._client is None:
             return
         tasks = [(tuple(self.models[i] for i in missing), effect, values) for values, missing in todo.values()]

@@ -422,7 +422,9 @@ def fit_effect(ev: Evaluator, effect: Effect, fit_runs: Sequence[int], heldout_r
     best_values, best_gap = effect.defaults(), math.inf
     unconverged = 0
     if effect.parameters:
-        for point in [dict(start)] if start is not None else effect.grid(ev.models[fit_runs[0]]):
+        points = [dict(start)] if start is not None else effect.grid(ev.models[fit_runs[0]])
+        ev.prefetch_many(effect, points, fit_runs)            # the grid's pass-bys in one batch
+        for point in points:
             gaps = _gaps_or_none(ev, effect, point, fit_runs, search=True)
             if gaps is None:          # a point outside the model (its pass-by does not converge): skipped
                 unconverged += 1
@@ -550,12 +552,14 @@ def _refined(ev: Evaluator, effect: Effect, free, values: Mapping[str, float], g
     state = {"values": dict(values), "gap": gap, "left": budget, "unconverged": 0}
     fixed = dict(values)
 
+    def values_of(u):
+        return {**fixed, **{p.name: p.from_unit(x) for p, x in zip(free, u)}}
+
     def fun(u):
         if state["left"] <= 0:
             raise _Budget
         state["left"] -= 1
-        v = dict(fixed)
-        v.update({p.name: p.from_unit(x) for p, x in zip(free, u)})
+        v = values_of(u)
         gaps = _gaps_or_none(ev, effect, v, fit_runs)
         if gaps is None:      # the refinement left the model: keep the best point so far
             state["unconverged"] += 1
@@ -568,7 +572,8 @@ def _refined(ev: Evaluator, effect: Effect, free, values: Mapping[str, float], g
     u0 = np.array([min(0.999, max(0.001, p.to_unit(values[p.name]))) for p in free])
     try:
         least_squares(fun, u0, bounds=(0.0, 1.0), diff_step=DIFF_STEP, method="trf", x_scale=1.0,
-                      xtol=1e-3, ftol=1e-3, gtol=1e-6)
+                      xtol=1e-3, ftol=1e-3, gtol=1e-6,
+                      workers=ev.difference_map(effect, values_of, fit_runs, lambda: state["left"]))
     except _Budget:
         pass
     return state["values"], state["gap"], state["unconverged"]
@@ -590,7 +595,9 @@ def _integer_search(ev: Evaluator, effect: Effect, values: Mapping[str, float], 
     for _ in range(INTEGER_ROUNDS if rounds is None else rounds):
         tried.add(effect.record_key(values))
         moved, best = None, gap
-        for point in effect.neighbours(values):
+        points = [p for p in effect.neighbours(values) if effect.record_key(p) not in tried]
+        ev.prefetch_many(effect, points, fit_runs)
+        for point in points:
             key = effect.record_key(point)
             if key in tried:
                 continue
@@ -809,7 +816,7 @@ def _jacobian(ev: Evaluator, effect: Effect, values: Mapping[str, float], fit_ru
         u = p.to_unit(values[p.name])
         steps.append(DIFF_STEP if u + DIFF_STEP <= 1.0 else -DIFF_STEP)
         shifted.append({**values, p.name: p.from_unit(u + steps[-1])})
-    ev.prefetch_points(effect, [values, *shifted], fit_runs)      # a soil effect's points in parallel
+    ev.prefetch_many(effect, [values, *shifted], fit_runs)        # the points in parallel
     gaps = ev.gaps(effect, values, fit_runs)
     r0 = residual_vector(gaps)
     jac = np.empty((r0.size, len(free)))
