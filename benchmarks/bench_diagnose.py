@@ -28,9 +28,16 @@ gap of each point on each grid), then the whole start search as the
 diagnosis makes it (on the response's grid) and the gap of its start on the
 record's grid (the model the fit uses).
 
+``--compare batches`` (without ``--soil-search``) diagnoses the campaign twice,
+from empty caches: with a fit's points made in batches for the workers (its
+grid, its integer neighbours and each finite-difference Jacobian:
+``Evaluator.prefetch_many``, the default) and one point at a time (the former
+path); it prints both wall times, the ratio and how far the two diagnoses
+differ.
+
     .venv/bin/python benchmarks/bench_diagnose.py [--effects soil_damping] [--record-s 3.4]
         [--catalogue soil_damping wheel_flat ...] [--workers 2] [--reuse 5] [--soil-search soil_layer]
-        [--compare workers|grids]
+        [--compare workers|grids|batches]
 """
 from __future__ import annotations
 
@@ -56,9 +63,11 @@ def main() -> None:
                         help="time N track_stiffness evaluations with and without the kept transfers")
     parser.add_argument("--soil-search", default=None, metavar="EFFECT",
                         help="time a soil effect's start search with its points in the workers and without")
-    parser.add_argument("--compare", choices=("workers", "grids"), default="workers",
+    parser.add_argument("--compare", choices=("workers", "grids", "batches"), default="workers",
                         help="what --soil-search compares: points in the workers or not; the soil "
-                             "transfer on the response's grid or the record's")
+                             "transfer on the response's grid or the record's; 'batches' (without "
+                             "--soil-search): the whole diagnosis with a fit's points made in batches "
+                             "and one point at a time")
     args = parser.parse_args()
     from urva_exudyn.diagnosis.blind import TRIAL_OVERRIDES, generate_case
     from urva_exudyn.diagnosis.evaluator import Evaluator
@@ -89,6 +98,9 @@ def main() -> None:
             else:
                 soil_search_table(measurement, scenario, args.soil_search, args.workers)
             return
+        if args.compare == "batches":
+            batches_table(measurement, scenario, args.catalogue, args.workers)
+            return
         started = time.perf_counter()
         ev = Evaluator(measurement, scenario, workers=args.workers)
         ev.gaps(NONE, {}, range(len(ev.runs)))
@@ -110,6 +122,50 @@ def main() -> None:
               f"{evals:6d} {lo:5.2f}-{hi:5.2f}")
     median = statistics.median(r[2] for r in rows)
     print(f"median wall time {median:.1f} s (limit {LIMIT_S:.0f} s): {'ok' if median < LIMIT_S else 'TOO SLOW'}")
+
+
+def batches_table(measurement, scenario, catalogue, workers: int) -> None:
+    """The whole diagnosis with a fit's points made in batches (a grid, integer neighbours, each
+    finite-difference Jacobian: ``Evaluator.prefetch_many``) and one point at a time (the former path:
+    only a soil effect's Jacobian points batched), from empty caches each; wall times, ratio, and how far
+    the two diagnoses differ."""
+    from urva_exudyn import passby_plan
+    from urva_exudyn.diagnosis.evaluator import Evaluator
+    from urva_exudyn.diagnosis.report import diagnose
+    from urva_exudyn.soil import layered_green
+    from urva_exudyn.soil.propagate import TRANSFERS
+
+    batched = Evaluator.prefetch_many, Evaluator.difference_map
+    rows = {}
+    try:
+        for label in ("one point at a time", "batches"):
+            if label == "one point at a time":
+                Evaluator.prefetch_many = Evaluator.prefetch_points      # a soil effect's points only
+                Evaluator.difference_map = lambda self, *args: map
+            else:
+                Evaluator.prefetch_many, Evaluator.difference_map = batched
+            for cache in (TRANSFERS, passby_plan.PATH_TABLES, layered_green.TABLES):
+                cache.clear()
+            started = time.perf_counter()
+            d = diagnose(measurement, scenario, plots=False, effects=catalogue, workers=workers)
+            rows[label] = (time.perf_counter() - started, d)
+            print(f"{label}: {rows[label][0]:.0f} s, {d.winner}", flush=True)
+    finally:
+        Evaluator.prefetch_many, Evaluator.difference_map = batched
+    base = rows["one point at a time"][0]
+    print(f"diagnosis, {workers} workers, catalogue: {' '.join(catalogue or ['all'])}")
+    print(f"{'':20s} {'wall (s)':>9s} {'ratio':>6s} {'pass-bys':>9s} {'evals':>6s} {'winner':16s} combination")
+    for label, (wall, d) in rows.items():
+        print(f"{label:20s} {wall:9.1f} {wall / base:6.2f} {d.timing['passbys']:9d} {d.timing['evaluations']:6d} "
+              f"{d.winner:16s} {' + '.join(d.ranking.combination.names) or '-'}")
+    one, many = (rows[k][1] for k in rows)
+    fits = {f.effect: f for f in one.ranking.fits}
+    worst = max((abs(f.parameters[k] - fits[f.effect].parameters[k]) / max(abs(fits[f.effect].parameters[k]),
+                                                                            1e-300)
+                 for f in many.ranking.fits for k in f.parameters), default=0.0)
+    gaps = max((abs(f.heldout_gap_after - fits[f.effect].heldout_gap_after) for f in many.ranking.fits
+                if np.isfinite(f.heldout_gap_after) and np.isfinite(fits[f.effect].heldout_gap_after)), default=0.0)
+    print(f"largest difference between the two: parameters {worst:.1e} (relative), held-out gaps {gaps:.1e} dB")
 
 
 def reuse_table(measurement, scenario, repeats: int) -> None:
