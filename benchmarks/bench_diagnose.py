@@ -160,12 +160,13 @@ def batches_table(measurement, scenario, catalogue, workers: int) -> None:
               f"{d.winner:16s} {' + '.join(d.ranking.combination.names) or '-'}")
     one, many = (rows[k][1] for k in rows)
     fits = {f.effect: f for f in one.ranking.fits}
-    worst = max((abs(f.parameters[k] - fits[f.effect].parameters[k]) / max(abs(fits[f.effect].parameters[k]),
-                                                                            1e-300)
-                 for f in many.ranking.fits for k in f.parameters), default=0.0)
+    worst = max(((abs(f.parameters[k] - fits[f.effect].parameters[k]) / max(abs(fits[f.effect].parameters[k]),
+                                                                             1e-300), f"{f.effect}.{k}")
+                 for f in many.ranking.fits for k in f.parameters), default=(0.0, "-"))
     gaps = max((abs(f.heldout_gap_after - fits[f.effect].heldout_gap_after) for f in many.ranking.fits
                 if np.isfinite(f.heldout_gap_after) and np.isfinite(fits[f.effect].heldout_gap_after)), default=0.0)
-    print(f"largest difference between the two: parameters {worst:.1e} (relative), held-out gaps {gaps:.1e} dB")
+    print(f"largest difference between the two: parameters {worst[0]:.1e} (relative, {worst[1]}), held-out gaps "
+          f"{gaps:.1e} dB")
 
 
 def reuse_table(measurement, scenario, repeats: int) -> None:

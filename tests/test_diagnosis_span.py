@@ -179,12 +179,12 @@ def test_the_difference_map_makes_each_jacobian_s_points_at_once_and_scipy_s_ite
         return residual(u)
 
     ev = SimpleNamespace(prefetch_many=lambda effect, points, runs: batches.append([p["u"] for p in points]))
-    map_like = E.Evaluator.difference_map(ev, None, lambda u: {"u": tuple(u)}, [0], lambda: left[0])
     batched = least_squares(residual, [0.5, 0.5], bounds=(0.0, 1.0), diff_step=1e-3,
                             workers=E.Evaluator.difference_map(ev, None, lambda u: {"u": tuple(u)}, [0]))
     np.testing.assert_array_equal(batched.x, plain.x)              # the same iterates, to the last digit
     assert batched.nfev == plain.nfev and len(batches) == plain.njev and all(len(b) == 2 for b in batches)
     batches.clear()
+    map_like = E.Evaluator.difference_map(ev, None, lambda u: {"u": tuple(u)}, [0], lambda: left[0])
     with pytest.raises(StopIteration):                  # a budget of 5: f0, J (2 points), f1, one point of J
         least_squares(fun, [0.5, 0.5], bounds=(0.0, 1.0), diff_step=1e-3, workers=map_like)
     assert [len(b) for b in batches] == [2, 1]                      # no point made beyond the budget

@@ -31,7 +31,10 @@ that changes the record much can move the best shift by many samples: 6.9 ms
 for a four-sleeper void on a campaign 17 dB off the base model).  The
 base pass-bys of all runs are simulated in parallel (worker processes, or a
 Dask cluster given by ``scheduler``), as are the pass-bys of an effect on
-several runs (:meth:`Evaluator.prefetch`).
+several runs (:meth:`Evaluator.prefetch`) and those of several parameter
+points at once, a fit's grid or a finite-difference Jacobian
+(:meth:`Evaluator.prefetch_many`, :meth:`Evaluator.difference_map`), so that
+no worker waits for another's slower run.
 """
 from __future__ import annotations
 
@@ -262,10 +265,13 @@ class Evaluator:
             return self._client.gather(futures)
         if self.workers < 2 or len(tasks) < 2:
             return [function(*task) for task in tasks]
+        return self._local_pool().map(function, tasks)
+
+    def _local_pool(self):
         if self._pool is None:
             from ..processes import ProcessPool
             self._pool = ProcessPool(self.workers)
-        return self._pool.map(function, tasks)
+        return self._pool
 
     def _map_kept(self, function, tasks: list[tuple]) -> list:
         """:meth:`_map`, with None in place of a task that failed (not raised: a batch made ahead of
@@ -274,16 +280,13 @@ class Evaluator:
             futures = [self._client.submit(function, *task, pure=False) for task in tasks]
             self._client.gather(futures, errors="skip")
             return [f.result() if f.status == "finished" else None for f in futures]
-        if self._pool is None:
-            from ..processes import ProcessPool
-            self._pool = ProcessPool(self.workers)
         out = [None] * len(tasks)
 
         def keep(index, outcome):
             if outcome.ok:
                 out[index] = outcome.value
 
-        self._pool.run(function, tasks, keep)
+        self._local_pool().run(function, tasks, keep)
         return out
 
     def _simulate_base(self, runs) -> None:
@@ -362,7 +365,8 @@ class Evaluator:
         todo = self._passby_tasks(effect, points, runs)
         if len(todo) < 2 and self._client is None:
             return
-        self._store_passbys(todo, [None if r is None else r[0] for r in self._map_kept(records_job, list(todo.values()))])
+        records = self._map_kept(records_job, list(todo.values()))
+        self._store_passbys(todo, [None if r is None else r[0] for r in records])
 
     def difference_map(self, effect: Effect, values_of, runs: Sequence[int], left=None):
         """A map-like callable for ``scipy.optimize.least_squares(..., workers=...)``: the points of a

@@ -28,7 +28,10 @@ Fit of one effect (:func:`fit_effect`):
    ``DIFF_STEP``, at most ``max_evaluations`` (default ``4 (n + 1)`` for n
    continuous parameters) model evaluations (each one
    simulation of every fitted run, pass-bys cached); the best evaluated
-   point is the result;
+   point is the result.  The grid's points, each round's integer neighbours
+   (step 3) and each Jacobian's points are made in one batch for the workers
+   (:meth:`~urva_exudyn.diagnosis.evaluator.Evaluator.prefetch_many`), then
+   evaluated in order: the same evaluations as one point at a time;
 3. the integer parameters are searched next to the result
    (:meth:`~urva_exudyn.diagnosis.model.Effect.neighbours`: each one step
    either way; a void shifted by a sleeper, or one longer or shorter at
