@@ -66,15 +66,8 @@ def test_a_soil_effect_s_points_made_in_the_workers_are_the_records_made_here(lo
     there = E.Evaluator(m, base, workers=2)
     runs = range(len(m.runs))
     try:
-        there.prefetch_points(damping, points, runs)
-        for values in points:
-            key = damping.record_key(values)
-            for i in runs:
-                assert there.models[i].has_record(key)               # made in a worker, one task per point
-                made, local = damping.apply(there.models[i], values), damping.apply(here.models[i], values)
-                for name in local.signals:
-                    np.testing.assert_allclose(made.signals[name], local.signals[name], rtol=0,
-                                               atol=1e-12 * np.abs(local.signals[name]).max())
+        there.prefetch_points(damping, points, runs)                 # made in a worker, one task per point
+        _assert_made_there_as_here(damping, points, runs, there, here, 1e-12)
     finally:
         there.close()
 
@@ -94,14 +87,21 @@ def test_a_pass_by_effect_s_points_batched_in_the_workers_are_the_records_made_h
         assert there.passby_count - before == len(points) * len(m.runs)
         there.prefetch_many(stiffness, points, runs)                # made already: nothing new
         assert there.passby_count - before == len(points) * len(m.runs)
-        for values in points:
-            for i in runs:
-                made, local = stiffness.apply(there.models[i], values), stiffness.apply(here.models[i], values)
-                for name in local.signals:
-                    np.testing.assert_allclose(made.signals[name], local.signals[name], rtol=0,
-                                               atol=1e-9 * np.abs(local.signals[name]).max())
+        _assert_made_there_as_here(stiffness, points, runs, there, here, 1e-9)
     finally:
         there.close()
+
+
+def _assert_made_there_as_here(effect, points, runs, there, here, tolerance):
+    """Every record of ``effect`` at ``points`` is in ``there``'s cache and equals the one ``here`` makes,
+    to ``tolerance`` of its peak."""
+    for values in points:
+        for i in runs:
+            assert there.models[i].has_record(effect.record_key(values))
+            made, local = effect.apply(there.models[i], values), effect.apply(here.models[i], values)
+            for name in local.signals:
+                np.testing.assert_allclose(made.signals[name], local.signals[name], rtol=0,
+                                           atol=tolerance * np.abs(local.signals[name]).max())
 
 
 class _Model:
