@@ -189,3 +189,18 @@ def test_the_difference_map_makes_each_jacobian_s_points_at_once_and_scipy_s_ite
         least_squares(fun, [0.5, 0.5], bounds=(0.0, 1.0), diff_step=1e-3, workers=map_like)
     assert [len(b) for b in batches] == [2, 1]                      # no point made beyond the budget
     assert [p for b in batches for p in b] == calls[1:3] + calls[4:]  # the points scipy then evaluates
+
+
+def _tenfold_but_two(x):
+    if x == 2:
+        raise RuntimeError("SolverError: the pass-by did not converge")
+    return 10 * x
+
+
+def test_on_a_dask_cluster_a_batch_keeps_what_it_made_too():
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) \
+            as cluster, distributed.Client(cluster) as client:
+        ev = E.Evaluator.__new__(E.Evaluator)
+        ev.workers, ev._client, ev._pool = 2, client, None
+        assert ev._map_kept(_tenfold_but_two, [(1,), (2,), (3,)]) == [10, None, 30]
