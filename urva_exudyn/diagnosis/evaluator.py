@@ -319,26 +319,24 @@ class Evaluator:
         """
         if not effect.needs_passby or (self.workers < 2 and self._client is None):
             return
-        todo = self._passby_tasks(effect, [values], runs)
-        if len(todo) < 2 and self._client is None:
+        self._make_passbys(effect, [values], runs, keep_going=False)
+
+    def _make_passbys(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int], *,
+                      keep_going: bool) -> None:
+        """The missing pass-bys of a pass-by effect at ``points`` on ``runs``, in the workers (at least two,
+        or a Dask cluster), stored in the runs' caches; ``keep_going``: a failed one is left out, not raised."""
+        tasks = {(key, i): ((self.models[i],), effect, values)
+                 for key, (values, missing) in self._missing(effect, points, runs).items() for i in missing}
+        if len(tasks) < 2 and self._client is None:
             return
-        self._store_passbys(todo, [r[0] for r in self._map(records_job, list(todo.values()))])
-
-    def _passby_tasks(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int]) -> dict:
-        """(record key, run) -> the task of its missing pass-by (``records_job``'s arguments)."""
-        tasks = {}
-        for key, (values, missing) in self._missing(effect, points, runs).items():
-            ensure = getattr(effect, "ensure_inner", None)     # a combination: the first effect's pass-by, once
-            for i in missing:
-                if ensure is not None:
-                    ensure(self.models[i])
-                tasks[key, i] = ((self.models[i],), effect, values)
-        return tasks
-
-    def _store_passbys(self, tasks: Mapping, records: Sequence) -> None:
+        ensure = getattr(effect, "ensure_inner", None)      # a combination: the first effect's pass-by, once
+        if ensure is not None:
+            for i in dict.fromkeys(i for _, i in tasks):
+                ensure(self.models[i])
+        records = (self._map_kept if keep_going else self._map)(records_job, list(tasks.values()))
         for (key, i), record in zip(tasks, records):
             if record is not None:
-                self.models[i].store_record(key, record)
+                self.models[i].store_record(key, record[0])
                 self.models[i].passby_count += 1
 
     def prefetch_many(self, effect: Effect, points: Sequence[Mapping[str, float]], runs: Sequence[int]) -> None:
@@ -362,11 +360,7 @@ class Evaluator:
         if not effect.needs_passby:
             self.prefetch_points(effect, points, runs)
             return
-        todo = self._passby_tasks(effect, points, runs)
-        if len(todo) < 2 and self._client is None:
-            return
-        records = self._map_kept(records_job, list(todo.values()))
-        self._store_passbys(todo, [None if r is None else r[0] for r in records])
+        self._make_passbys(effect, points, runs, keep_going=True)
 
     def difference_map(self, effect: Effect, values_of, runs: Sequence[int], left=None):
         """A map-like callable for ``scipy.optimize.least_squares(..., workers=...)``: the points of a
